@@ -1,0 +1,93 @@
+cmake_minimum_required(VERSION 3.25)
+project(helitrack VERSION 0.1.0 LANGUAGES CXX
+        DESCRIPTION "MPC + backstepping trajectory tracking for small unmanned helicopters")
+
+set(CMAKE_CXX_STANDARD 20)
+set(CMAKE_CXX_STANDARD_REQUIRED ON)
+set(CMAKE_CXX_EXTENSIONS OFF)
+set(CMAKE_EXPORT_COMPILE_COMMANDS ON)
+set(CMAKE_RUNTIME_OUTPUT_DIRECTORY ${CMAKE_BINARY_DIR}/bin)
+
+option(HELITRACK_WERROR "Treat compiler warnings as errors" OFF)
+option(HELITRACK_SANITIZE "Build with AddressSanitizer and UndefinedBehaviorSanitizer" OFF)
+option(HELITRACK_BUILD_TESTS "Build the test suite" ON)
+option(HELITRACK_BUILD_BENCH "Build the benchmarks" ON)
+
+if(NOT CMAKE_BUILD_TYPE AND NOT CMAKE_CONFIGURATION_TYPES)
+  set(CMAKE_BUILD_TYPE Release CACHE STRING "Build type" FORCE)
+endif()
+
+add_library(helitrack_warnings INTERFACE)
+target_compile_options(helitrack_warnings INTERFACE -Wall -Wextra -Wpedantic
+                       $<$<BOOL:${HELITRACK_WERROR}>:-Werror>)
+if(HELITRACK_SANITIZE)
+  add_compile_options(-fsanitize=address,undefined -fno-omit-frame-pointer -fno-sanitize-recover=all)
+  add_link_options(-fsanitize=address,undefined)
+endif()
+
+# Only Debian's packages: nothing is downloaded at configure or build time.
+find_package(Eigen3 3.3 REQUIRED NO_MODULE)
+find_package(yaml-cpp REQUIRED)
+find_package(nlohmann_json 3 REQUIRED)
+find_package(fmt REQUIRED)
+find_package(CLI11 REQUIRED)
+find_package(Threads REQUIRED)
+if(HELITRACK_BUILD_TESTS OR HELITRACK_BUILD_BENCH)
+  find_package(dlib REQUIRED)  # test oracle (box QP) and benchmark peer (dlib::mpc)
+endif()
+
+# Core library: math <- model <- control <- sim. Depends on Eigen only, so it can go onto a flight computer.
+file(GLOB_RECURSE HELITRACK_CORE_SOURCES CONFIGURE_DEPENDS
+     src/math/*.cpp src/model/*.cpp src/control/*.cpp src/sim/*.cpp)
+add_library(helitrack STATIC ${HELITRACK_CORE_SOURCES})
+add_library(helitrack::helitrack ALIAS helitrack)
+target_include_directories(helitrack PUBLIC
+  $<BUILD_INTERFACE:${CMAKE_CURRENT_SOURCE_DIR}/include>
+  $<INSTALL_INTERFACE:${CMAKE_INSTALL_INCLUDEDIR}>)
+target_link_libraries(helitrack PUBLIC Eigen3::Eigen PRIVATE $<BUILD_INTERFACE:helitrack_warnings>)
+target_compile_features(helitrack PUBLIC cxx_std_20)
+set_target_properties(helitrack PROPERTIES POSITION_INDEPENDENT_CODE ON)
+
+# I/O layer: YAML vehicle and scenario files, results files. The algorithms never touch files.
+file(GLOB_RECURSE HELITRACK_IO_SOURCES CONFIGURE_DEPENDS src/io/*.cpp)
+add_library(helitrack_io STATIC ${HELITRACK_IO_SOURCES})
+add_library(helitrack::helitrack_io ALIAS helitrack_io)
+target_include_directories(helitrack_io PUBLIC
+  $<BUILD_INTERFACE:${CMAKE_CURRENT_SOURCE_DIR}/include>
+  $<INSTALL_INTERFACE:${CMAKE_INSTALL_INCLUDEDIR}>)
+target_link_libraries(helitrack_io PUBLIC helitrack yaml-cpp nlohmann_json::nlohmann_json
+                      PRIVATE fmt::fmt $<BUILD_INTERFACE:helitrack_warnings>)
+
+# Command-line program.
+file(GLOB HELITRACK_APP_SOURCES CONFIGURE_DEPENDS apps/*.cpp)
+add_executable(helitrack_cli ${HELITRACK_APP_SOURCES})
+set_target_properties(helitrack_cli PROPERTIES OUTPUT_NAME helitrack)
+target_compile_definitions(helitrack_cli PRIVATE HELITRACK_VERSION="${PROJECT_VERSION}")
+target_link_libraries(helitrack_cli PRIVATE helitrack_io CLI11::CLI11 fmt::fmt helitrack_warnings)
+
+include(GNUInstallDirs)
+include(CMakePackageConfigHelpers)
+install(TARGETS helitrack helitrack_io EXPORT helitrackTargets
+        ARCHIVE DESTINATION ${CMAKE_INSTALL_LIBDIR}
+        LIBRARY DESTINATION ${CMAKE_INSTALL_LIBDIR}
+        INCLUDES DESTINATION ${CMAKE_INSTALL_INCLUDEDIR})
+install(TARGETS helitrack_cli RUNTIME DESTINATION ${CMAKE_INSTALL_BINDIR})
+install(DIRECTORY include/helitrack DESTINATION ${CMAKE_INSTALL_INCLUDEDIR})
+install(DIRECTORY config/ DESTINATION ${CMAKE_INSTALL_DATADIR}/helitrack/config)
+install(EXPORT helitrackTargets NAMESPACE helitrack:: DESTINATION ${CMAKE_INSTALL_LIBDIR}/cmake/helitrack)
+configure_package_config_file(cmake/helitrackConfig.cmake.in
+  ${CMAKE_CURRENT_BINARY_DIR}/helitrackConfig.cmake
+  INSTALL_DESTINATION ${CMAKE_INSTALL_LIBDIR}/cmake/helitrack)
+write_basic_package_version_file(${CMAKE_CURRENT_BINARY_DIR}/helitrackConfigVersion.cmake
+  COMPATIBILITY SameMinorVersion)
+install(FILES ${CMAKE_CURRENT_BINARY_DIR}/helitrackConfig.cmake
+              ${CMAKE_CURRENT_BINARY_DIR}/helitrackConfigVersion.cmake
+        DESTINATION ${CMAKE_INSTALL_LIBDIR}/cmake/helitrack)
+
+if(HELITRACK_BUILD_TESTS)
+  enable_testing()
+  add_subdirectory(tests)
+endif()
+if(HELITRACK_BUILD_BENCH)
+  add_subdirectory(bench)
+endif()

@@ -1,0 +1,47 @@
+# helitrack: two set-up commands on a fresh Debian machine, `make demo` and `make test`.
+# Every target installs what is missing first (scripts/install-deps.sh, idempotent).
+
+BUILD_DIR      ?= build
+SANITIZE_DIR   ?= build-sanitize
+BUILD_TYPE     ?= Release
+JOBS           ?= $(shell nproc)
+WERROR         ?= $(if $(CI),ON,OFF)
+# Debian's python3-matplotlib installs into the system interpreter, which need not be the first python3 on PATH.
+PYTHON         ?= /usr/bin/python3
+RESULTS_DIR    ?= results/paper_helix
+
+CMAKE_FLAGS = -G Ninja -DCMAKE_BUILD_TYPE=$(BUILD_TYPE) -DHELITRACK_WERROR=$(WERROR)
+
+.PHONY: all deps build demo test bench test-sanitize clean
+
+all: build
+
+deps:
+	@bash scripts/install-deps.sh
+
+build: deps
+	@cmake -S . -B $(BUILD_DIR) $(CMAKE_FLAGS) > /dev/null
+	@cmake --build $(BUILD_DIR) -j $(JOBS)
+
+demo: build
+	@$(BUILD_DIR)/bin/helitrack trim
+	@$(BUILD_DIR)/bin/helitrack trim --fidelity full
+
+test: build
+	@cd $(BUILD_DIR) && ctest --output-on-failure -j $(JOBS)
+
+bench: build
+	@mkdir -p $(BUILD_DIR)/bench
+	@$(BUILD_DIR)/bin/helitrack_bench --benchmark_out=$(BUILD_DIR)/bench/results.json --benchmark_out_format=json \
+	  --benchmark_repetitions=5 --benchmark_report_aggregates_only=true
+	@echo "benchmark results: $(BUILD_DIR)/bench/results.json"
+
+test-sanitize: deps
+	@cmake -S . -B $(SANITIZE_DIR) -G Ninja -DCMAKE_BUILD_TYPE=RelWithDebInfo -DHELITRACK_SANITIZE=ON \
+	  -DHELITRACK_BUILD_BENCH=OFF -DHELITRACK_WERROR=$(WERROR) > /dev/null
+	@cmake --build $(SANITIZE_DIR) -j $(JOBS)
+	@cd $(SANITIZE_DIR) && ASAN_OPTIONS=detect_leaks=1:abort_on_error=1 UBSAN_OPTIONS=print_stacktrace=1 \
+	  ctest --output-on-failure -j $(JOBS)
+
+clean:
+	rm -rf $(BUILD_DIR) $(SANITIZE_DIR)

@@ -1,0 +1,90 @@
+#pragma once
+// Reading YAML settings into typed structs with strict checking: every key must be known, every value must have
+// the right type, and every setting used (read or defaulted) is recorded so that results can state the scenario
+// as resolved. Errors are one line that names the dotted path of the offending key.
+#include <nlohmann/json.hpp>
+#include <stdexcept>
+#include <string>
+#include <utility>
+#include <vector>
+#include <yaml-cpp/yaml.h>
+
+#include "helitrack/math/types.hpp"
+
+namespace helitrack::io {
+
+/// A bad configuration: the message is one line naming the key (dotted path) or file.
+class ConfigError : public std::runtime_error {
+ public:
+  using std::runtime_error::runtime_error;
+};
+
+/// Parses a YAML file; a missing or malformed file is a ConfigError naming it.
+YAML::Node LoadYamlFile(const std::string& path);
+
+/// Sets `root[a][b]...` = value for a dotted path "a.b.c"; the value is parsed as YAML (so "0.5", "true",
+/// "[1, 2, 3]" and "full" all work). The key itself is checked later by the reader (unknown keys are errors).
+void ApplyOverride(YAML::Node root, const std::string& dotted_path, const std::string& value);
+
+/// Parses "KEY=VALUE" into its parts; a missing '=' or empty key is a ConfigError.
+std::pair<std::string, std::string> SplitOverride(const std::string& assignment);
+
+/// Recursively overlays `overlay` onto `base` (maps merge key by key, anything else replaces).
+void MergeInto(YAML::Node base, const YAML::Node& overlay);
+
+class ConfigReader {
+ public:
+  /// `node` must be a map (or null, read as empty). `resolved` (may be null) receives every setting used.
+  ConfigReader(YAML::Node node, std::string path, nlohmann::json* resolved);
+
+  /// Optional keys: absent keeps the default already in *value. Present with the wrong type is an error.
+  void Read(const std::string& key, double* value);
+  void Read(const std::string& key, int* value);
+  void Read(const std::string& key, bool* value);
+  void Read(const std::string& key, std::string* value);
+  void Read(const std::string& key, Vec2* value);
+  void Read(const std::string& key, Vec3* value);
+  void Read(const std::string& key, Vec4* value);
+
+  /// Reads a string from a fixed set of names into an enum.
+  template <class Enum>
+  void ReadEnum(const std::string& key, Enum* value, const std::vector<std::pair<std::string, Enum>>& names) {
+    std::string current;
+    for (const auto& [name, e] : names)
+      if (e == *value) current = name;
+    std::string text = current;
+    Read(key, &text);
+    for (const auto& [name, e] : names) {
+      if (name == text) {
+        *value = e;
+        return;
+      }
+    }
+    std::string options;
+    for (const auto& n : names) options += (options.empty() ? "" : "|") + n.first;
+    throw ConfigError(Path(key) + ": expected one of " + options + ", got '" + text + "'");
+  }
+
+  bool Has(const std::string& key) const;
+  /// A nested map (absent reads as empty). The child must be finished before its parent.
+  ConfigReader Child(const std::string& key);
+  /// Marks a key as handled without reading it (e.g. a file reference resolved elsewhere).
+  void Consume(const std::string& key);
+  /// Every key present must have been read: an unknown key is a ConfigError naming it.
+  void Finish() const;
+
+  std::string Path(const std::string& key) const { return path_.empty() ? key : path_ + "." + key; }
+
+ private:
+  template <int N>
+  void ReadVector(const std::string& key, Eigen::Matrix<double, N, 1>* value);
+  YAML::Node Get(const std::string& key);
+  nlohmann::json* Resolved() { return resolved_; }
+
+  YAML::Node node_;
+  std::string path_;
+  nlohmann::json* resolved_;
+  std::vector<std::string> consumed_;
+};
+
+}  // namespace helitrack::io

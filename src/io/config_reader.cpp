@@ -1,0 +1,177 @@
+#include "helitrack/io/config_reader.hpp"
+
+#include <algorithm>
+#include <cmath>
+#include <filesystem>
+#include <sstream>
+
+namespace helitrack::io {
+namespace {
+
+std::string Describe(const YAML::Node& node) {
+  if (node.IsScalar()) return "'" + node.Scalar() + "'";
+  if (node.IsSequence()) return "a list";
+  if (node.IsMap()) return "a map";
+  return "nothing";
+}
+
+}  // namespace
+
+YAML::Node LoadYamlFile(const std::string& path) {
+  if (!std::filesystem::is_regular_file(path)) throw ConfigError("cannot open file '" + path + "'");
+  try {
+    return YAML::LoadFile(path);
+  } catch (const YAML::Exception& e) {
+    throw ConfigError("malformed YAML in '" + path + "' at line " + std::to_string(e.mark.line + 1) + ": " + e.msg);
+  }
+}
+
+std::pair<std::string, std::string> SplitOverride(const std::string& assignment) {
+  const auto eq = assignment.find('=');
+  if (eq == std::string::npos || eq == 0)
+    throw ConfigError("--set expects KEY=VALUE, got '" + assignment + "'");
+  return {assignment.substr(0, eq), assignment.substr(eq + 1)};
+}
+
+void ApplyOverride(YAML::Node root, const std::string& dotted_path, const std::string& value) {
+  std::vector<std::string> parts;
+  std::stringstream in(dotted_path);
+  for (std::string part; std::getline(in, part, '.');) {
+    if (part.empty()) throw ConfigError("--set: malformed key '" + dotted_path + "'");
+    parts.push_back(part);
+  }
+  YAML::Node node;
+  node.reset(root);
+  for (std::size_t i = 0; i + 1 < parts.size(); ++i) {
+    if (node[parts[i]] && !node[parts[i]].IsMap())
+      throw ConfigError("--set " + dotted_path + ": '" + parts[i] + "' is not a group of settings");
+    YAML::Node child = node[parts[i]];  // creates the map entry when absent
+    if (!child.IsMap()) child = YAML::Node(YAML::NodeType::Map);
+    node.reset(child);
+  }
+  YAML::Node parsed;
+  try {
+    parsed = YAML::Load(value);
+  } catch (const YAML::Exception& e) {
+    throw ConfigError("--set " + dotted_path + ": cannot parse value '" + value + "'");
+  }
+  if (node[parts.back()] && node[parts.back()].IsMap())
+    throw ConfigError("--set " + dotted_path + ": is a group of settings, not a single value");
+  node[parts.back()] = parsed;
+}
+
+void MergeInto(YAML::Node base, const YAML::Node& overlay) {
+  if (!overlay.IsMap()) return;
+  for (const auto& kv : overlay) {
+    const std::string key = kv.first.as<std::string>();
+    if (kv.second.IsMap() && base[key] && base[key].IsMap()) {
+      MergeInto(base[key], kv.second);
+    } else {
+      base[key] = YAML::Clone(kv.second);
+    }
+  }
+}
+
+ConfigReader::ConfigReader(YAML::Node node, std::string path, nlohmann::json* resolved)
+    : node_(std::move(node)), path_(std::move(path)), resolved_(resolved) {
+  if (node_ && !node_.IsNull() && !node_.IsMap())
+    throw ConfigError((path_.empty() ? std::string("the file") : path_) + ": expected a map of settings, got " +
+                      Describe(node_));
+  if (resolved_ && !resolved_->is_object()) *resolved_ = nlohmann::json::object();
+}
+
+YAML::Node ConfigReader::Get(const std::string& key) {
+  consumed_.push_back(key);
+  if (!node_ || !node_.IsMap()) return YAML::Node();
+  const YAML::Node& const_node = node_;
+  return const_node[key];
+}
+
+bool ConfigReader::Has(const std::string& key) const {
+  if (!node_ || !node_.IsMap()) return false;
+  const YAML::Node& const_node = node_;
+  return static_cast<bool>(const_node[key]);
+}
+
+void ConfigReader::Consume(const std::string& key) { consumed_.push_back(key); }
+
+void ConfigReader::Read(const std::string& key, double* value) {
+  const YAML::Node n = Get(key);
+  if (n) {
+    double parsed = 0.0;
+    if (!n.IsScalar() || !YAML::convert<double>::decode(n, parsed))
+      throw ConfigError(Path(key) + ": expected a number, got " + Describe(n));
+    if (!std::isfinite(parsed)) throw ConfigError(Path(key) + ": expected a finite number, got " + Describe(n));
+    *value = parsed;
+  }
+  if (resolved_) (*resolved_)[key] = *value;
+}
+
+void ConfigReader::Read(const std::string& key, int* value) {
+  const YAML::Node n = Get(key);
+  if (n) {
+    int parsed = 0;
+    if (!n.IsScalar() || !YAML::convert<int>::decode(n, parsed))
+      throw ConfigError(Path(key) + ": expected a whole number, got " + Describe(n));
+    *value = parsed;
+  }
+  if (resolved_) (*resolved_)[key] = *value;
+}
+
+void ConfigReader::Read(const std::string& key, bool* value) {
+  const YAML::Node n = Get(key);
+  if (n) {
+    bool parsed = false;
+    if (!n.IsScalar() || !YAML::convert<bool>::decode(n, parsed))
+      throw ConfigError(Path(key) + ": expected true or false, got " + Describe(n));
+    *value = parsed;
+  }
+  if (resolved_) (*resolved_)[key] = *value;
+}
+
+void ConfigReader::Read(const std::string& key, std::string* value) {
+  const YAML::Node n = Get(key);
+  if (n) {
+    if (!n.IsScalar()) throw ConfigError(Path(key) + ": expected a text value, got " + Describe(n));
+    *value = n.Scalar();
+  }
+  if (resolved_) (*resolved_)[key] = *value;
+}
+
+template <int N>
+void ConfigReader::ReadVector(const std::string& key, Eigen::Matrix<double, N, 1>* value) {
+  const YAML::Node n = Get(key);
+  if (n) {
+    if (!n.IsSequence() || n.size() != static_cast<std::size_t>(N))
+      throw ConfigError(Path(key) + ": expected a list of " + std::to_string(N) + " numbers, got " + Describe(n));
+    for (int i = 0; i < N; ++i) {
+      double parsed = 0.0;
+      if (!n[i].IsScalar() || !YAML::convert<double>::decode(n[i], parsed) || !std::isfinite(parsed))
+        throw ConfigError(Path(key) + "[" + std::to_string(i) + "]: expected a finite number, got " +
+                          Describe(n[i]));
+      (*value)[i] = parsed;
+    }
+  }
+  if (resolved_) (*resolved_)[key] = std::vector<double>(value->data(), value->data() + N);
+}
+
+void ConfigReader::Read(const std::string& key, Vec2* value) { ReadVector<2>(key, value); }
+void ConfigReader::Read(const std::string& key, Vec3* value) { ReadVector<3>(key, value); }
+void ConfigReader::Read(const std::string& key, Vec4* value) { ReadVector<4>(key, value); }
+
+ConfigReader ConfigReader::Child(const std::string& key) {
+  YAML::Node n = Get(key);
+  nlohmann::json* child_resolved = resolved_ ? &(*resolved_)[key] : nullptr;
+  return ConfigReader(n ? n : YAML::Node(YAML::NodeType::Map), Path(key), child_resolved);
+}
+
+void ConfigReader::Finish() const {
+  if (!node_ || !node_.IsMap()) return;
+  for (const auto& kv : node_) {
+    const std::string key = kv.first.as<std::string>();
+    if (std::find(consumed_.begin(), consumed_.end(), key) == consumed_.end())
+      throw ConfigError("unknown setting '" + Path(key) + "'");
+  }
+}
+
+}  // namespace helitrack::io

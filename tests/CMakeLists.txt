@@ -1,0 +1,31 @@
+find_package(GTest REQUIRED)
+include(GoogleTest)
+
+# Unit and property tests: every tests/unit/*_test.cpp goes into one binary.
+file(GLOB HELITRACK_UNIT_TESTS CONFIGURE_DEPENDS ${CMAKE_CURRENT_SOURCE_DIR}/unit/*_test.cpp)
+add_executable(helitrack_tests ${HELITRACK_UNIT_TESTS})
+target_link_libraries(helitrack_tests PRIVATE helitrack helitrack_io GTest::gtest GTest::gtest_main helitrack_warnings)
+target_compile_definitions(helitrack_tests PRIVATE
+  HELITRACK_SOURCE_DIR="${PROJECT_SOURCE_DIR}"
+  HELITRACK_CLI="$<TARGET_FILE:helitrack_cli>")
+add_dependencies(helitrack_tests helitrack_cli)
+if(TARGET dlib::dlib)
+  target_link_libraries(helitrack_tests PRIVATE dlib::dlib)
+endif()
+gtest_discover_tests(helitrack_tests WORKING_DIRECTORY ${PROJECT_SOURCE_DIR} DISCOVERY_TIMEOUT 60)
+
+# Allocation-counting tests replace the global operator new, so they live in a binary of their own.
+file(GLOB HELITRACK_ALLOC_TESTS CONFIGURE_DEPENDS ${CMAKE_CURRENT_SOURCE_DIR}/alloc/*.cpp)
+if(HELITRACK_ALLOC_TESTS)
+  add_executable(helitrack_alloc_tests ${HELITRACK_ALLOC_TESTS})
+  target_link_libraries(helitrack_alloc_tests PRIVATE helitrack GTest::gtest GTest::gtest_main helitrack_warnings)
+  gtest_discover_tests(helitrack_alloc_tests WORKING_DIRECTORY ${PROJECT_SOURCE_DIR} DISCOVERY_TIMEOUT 60)
+endif()
+
+# An outside project finds the installed package with find_package(helitrack) and links helitrack::helitrack.
+add_test(NAME install_and_consume
+         COMMAND ${CMAKE_COMMAND}
+                 -DBUILD_DIR=${PROJECT_BINARY_DIR}
+                 -DSOURCE_DIR=${CMAKE_CURRENT_SOURCE_DIR}/consumer
+                 -DWORK_DIR=${PROJECT_BINARY_DIR}/consumer_check
+                 -P ${CMAKE_CURRENT_SOURCE_DIR}/consumer/run_consumer.cmake)

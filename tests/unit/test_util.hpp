@@ -1,0 +1,71 @@
+#pragma once
+// Shared helpers of the unit tests.
+#include <array>
+#include <cmath>
+#include <cstdio>
+#include <filesystem>
+#include <fstream>
+#include <limits>
+#include <random>
+#include <string>
+
+#include "helitrack/math/types.hpp"
+
+namespace helitrack::test {
+
+/// Central-difference step and tolerance scale: truncation O(h^2) balances rounding O(eps/h) at h ~ eps^(1/3).
+inline double FiniteDifferenceStep(double scale = 1.0) {
+  return std::cbrt(std::numeric_limits<double>::epsilon()) * std::max(1.0, std::abs(scale));
+}
+
+/// Uniform random vector in [lo, hi]^3 from a seeded generator.
+inline Vec3 RandomVec3(std::mt19937_64& rng, double lo, double hi) {
+  std::uniform_real_distribution<double> u(lo, hi);
+  return Vec3(u(rng), u(rng), u(rng));
+}
+
+/// Result of running a shell command: exit code and combined output.
+struct CommandResult {
+  int exit_code = -1;
+  std::string output;
+};
+
+inline CommandResult RunCommand(const std::string& command) {
+  CommandResult result;
+  FILE* pipe = popen((command + " 2>&1").c_str(), "r");
+  if (!pipe) return result;
+  std::array<char, 4096> buffer{};
+  while (std::fgets(buffer.data(), buffer.size(), pipe)) result.output += buffer.data();
+  const int status = pclose(pipe);
+  result.exit_code = WIFEXITED(status) ? WEXITSTATUS(status) : -1;
+  return result;
+}
+
+/// A fresh scratch directory under the system temp dir, removed at scope exit.
+class ScratchDir {
+ public:
+  explicit ScratchDir(const std::string& name) {
+    path_ = std::filesystem::temp_directory_path() /
+            ("helitrack_test_" + name + "_" + std::to_string(std::random_device{}()));
+    std::filesystem::remove_all(path_);
+    std::filesystem::create_directories(path_);
+  }
+  ~ScratchDir() { std::filesystem::remove_all(path_); }
+  ScratchDir(const ScratchDir&) = delete;
+  ScratchDir& operator=(const ScratchDir&) = delete;
+
+  const std::filesystem::path& path() const { return path_; }
+  std::string Write(const std::string& file, const std::string& text) const {
+    const auto p = path_ / file;
+    std::filesystem::create_directories(p.parent_path());
+    std::ofstream(p) << text;
+    return p.string();
+  }
+
+ private:
+  std::filesystem::path path_;
+};
+
+inline std::string SourcePath(const std::string& relative) { return std::string(HELITRACK_SOURCE_DIR) + "/" + relative; }
+
+}  // namespace helitrack::test
