@@ -25,7 +25,9 @@ build: deps
 
 demo: build
 	@$(BUILD_DIR)/bin/helitrack trim
-	@$(BUILD_DIR)/bin/helitrack trim --fidelity full
+	@$(BUILD_DIR)/bin/helitrack run config/paper_helix.yaml --out $(RESULTS_DIR)
+	@$(PYTHON) tools/plot_run.py $(RESULTS_DIR)
+	@echo "demo: results and figures in $(RESULTS_DIR)/ (summary.json, timeseries.csv, fig2..fig6 .png/.pdf)"
 
 test: build
 	@cd $(BUILD_DIR) && ctest --output-on-failure -j $(JOBS)

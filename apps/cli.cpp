@@ -18,6 +18,7 @@ int RunCli(int argc, char** argv) {
     commands.emplace_back(app.get_subcommands({})[before], std::move(action));
   };
   add(&AddTrimCommand);
+  add(&AddRunCommand);
 
   try {
     app.parse(argc, argv);

@@ -14,6 +14,7 @@ inline constexpr int kExitBadInput = 2;   ///< bad command line, configuration o
 using Action = std::function<int()>;
 
 Action AddTrimCommand(CLI::App& app);
+Action AddRunCommand(CLI::App& app);
 
 int RunCli(int argc, char** argv);
 

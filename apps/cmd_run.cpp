@@ -1,0 +1,82 @@
+// `helitrack run SCENARIO.yaml`: one closed-loop flight, results written whole or not at all.
+#include <fmt/core.h>
+
+#include <filesystem>
+#include <fstream>
+#include <memory>
+#include <string>
+#include <vector>
+
+#include "commands.hpp"
+#include "helitrack/io/results_io.hpp"
+#include "helitrack/io/scenario_io.hpp"
+#include "helitrack/sim/metrics.hpp"
+
+namespace helitrack::app {
+namespace {
+
+struct RunCliOptions {
+  std::string scenario_file;
+  std::string out_dir;
+  std::vector<std::string> overrides;
+  bool quiet = false;
+};
+
+std::string Optional(const std::optional<double>& v, const char* unit) {
+  return v ? fmt::format("{:.4f} {}", *v, unit) : std::string("n/a");
+}
+
+int RunScenario(const RunCliOptions& o) {
+  const io::Scenario scenario = io::LoadScenario(o.scenario_file, {o.overrides, ""});
+  const std::filesystem::path out =
+      o.out_dir.empty() ? std::filesystem::path("results") / scenario.name : std::filesystem::path(o.out_dir);
+  const auto trajectory = io::MakeTrajectory(scenario.trajectory);
+  const auto controller = io::MakeController(scenario.vehicle, scenario.controller);
+  const SimulationResult result = Simulate(scenario.vehicle, scenario.simulation, *trajectory, *controller);
+  const RunMetrics metrics = ComputeMetrics(scenario.vehicle, scenario.simulation, result);
+  const nlohmann::json summary = io::MakeSummary(scenario.resolved, metrics, result);
+  io::WriteDirectoryAtomically(out, [&](const std::filesystem::path& dir) {
+    io::WriteTimeseriesCsv(dir / "timeseries.csv", result);
+    std::ofstream json(dir / "summary.json");
+    json << summary.dump(2) << "\n";
+    json.close();
+    if (!json) throw std::runtime_error("cannot write summary.json");
+  });
+  if (!o.quiet) {
+    fmt::print("{}: {} s simulated in {:.3f} s (x{:.0f} real time), {} samples\n", scenario.name,
+               scenario.simulation.duration_s, metrics.wall_s, metrics.realtime_factor, result.samples.size());
+    fmt::print("  rms position error          {:.4f} m (last 10 s: {:.4f} m), max {:.4f} m\n", metrics.rms_pos_error_m,
+               metrics.rms_pos_error_last10s_m, metrics.max_pos_error_m);
+    fmt::print("  max error after gust onset  {}, recovery to 0.1 m in {}\n",
+               Optional(metrics.max_pos_error_after_gust_m, "m"), Optional(metrics.recovery_time_s, "s"));
+    fmt::print("  inputs: T_M [{:.2f}, {:.2f}] N, T_T [{:.2f}, {:.2f}] N, |a| <= {:.4f}, |b| <= {:.4f} rad; "
+               "saturated {:.1f} %\n",
+               metrics.T_M_min_N, metrics.T_M_max_N, metrics.T_T_min_N, metrics.T_T_max_N, metrics.max_abs_a_rad,
+               metrics.max_abs_b_rad, 100.0 * metrics.saturated_fraction);
+    fmt::print("  controller step p50 {:.2f} us, p99 {:.2f} us\n", metrics.controller_step_us_p50,
+               metrics.controller_step_us_p99);
+    fmt::print("  results: {}/timeseries.csv, {}/summary.json\n", out.string(), out.string());
+  }
+  if (metrics.failed) {
+    fmt::print(stderr, "helitrack: run failed: {}\n",
+               result.failure_reason.empty() ? std::string("non-finite values") : result.failure_reason);
+    return kExitRunFailed;
+  }
+  return kExitOk;
+}
+
+}  // namespace
+
+Action AddRunCommand(CLI::App& app) {
+  auto options = std::make_shared<RunCliOptions>();
+  CLI::App* cmd = app.add_subcommand("run", "Fly one scenario in closed loop and write timeseries.csv and summary.json");
+  cmd->add_option("scenario", options->scenario_file, "Scenario YAML file, e.g. config/paper_helix.yaml")->required();
+  cmd->add_option("--out", options->out_dir, "Results folder (default: results/<scenario name>)");
+  cmd->add_option("--set", options->overrides, "Override a setting by its dotted path, KEY=VALUE (repeatable)")
+      ->expected(1)
+      ->multi_option_policy(CLI::MultiOptionPolicy::TakeAll);
+  cmd->add_flag("--quiet", options->quiet, "Print nothing on success");
+  return [options] { return RunScenario(*options); };
+}
+
+}  // namespace helitrack::app

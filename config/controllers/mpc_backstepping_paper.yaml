@@ -1,0 +1,24 @@
+# The paper's controller as published (Sections III-V), with the choices it leaves open made explicit.
+# Weights and horizons: Section V. Sample times and attitude gains are not in the paper: see docs/.
+type: mpc_backstepping
+outer:                                  # MPC of the translational error model, eqs (18)-(29)
+  sample_time_s: 0.05                   # Delta t (not in the paper; sweep in docs/paper-reproduction.md)
+  height:                               # state (z error, w error), input T_M deviation
+    cost_horizon: 5                     # N2z
+    control_horizon: 3                  # NFz
+    state_weight: [20.0, 15.0]          # Q_z per predicted step
+    input_weight: 0.05                  # R_z
+  horizontal:                           # state (x, u, y, v) errors, inputs (F_x, F_y) deviations
+    cost_horizon: 10                    # N2xy
+    control_horizon: 6                  # NFxy
+    state_weight: [5.0, 15.0, 5.0, 15.0]  # Q_xy per predicted step
+    input_weight: 85.0                  # R_xy
+  beyond_control_horizon: hold_last_move    # notes item 5
+  input_gain_source: current_measurement    # notes item 4: B(k+i|k) held at the measurement
+  tilt_max_rad: 0.5                     # commanded tilt limit before the attitude extraction
+inner:                                  # backstepping attitude loop, Section IV
+  sample_time_s: 0.01
+  k_eta: [18.0, 34.0, 28.0]             # K_eta (not in the paper; docs/inner-loop.md)
+  alpha: 20.0                           # [1/s] (not in the paper; docs/inner-loop.md)
+  feedforward_euler_rate: false         # extension, off in the paper configuration
+  k_z: [0.0, 0.0, 0.0]                  # extension (z1 damping), off in the paper configuration

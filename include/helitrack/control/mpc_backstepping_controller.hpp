@@ -1,0 +1,44 @@
+#pragma once
+// The paper's hierarchical controller (Fig. 1): the outer-loop MPC of Section III at its sample time Delta t, the
+// backstepping attitude loop of Section IV at a faster inner rate, zero-order hold between them.
+#include "helitrack/control/backstepping.hpp"
+#include "helitrack/control/controller.hpp"
+#include "helitrack/control/outer_loop_mpc.hpp"
+
+namespace helitrack {
+
+struct MpcBacksteppingSettings {
+  OuterLoopMpcSettings outer;
+  BacksteppingSettings inner;
+  double inner_sample_time_s = 0.01;  ///< the backstepping period; outer.sample_time_s must be an integer multiple
+};
+
+/// Returns a one-line message if the rates are inconsistent (outer period not an integer multiple of the inner).
+std::optional<std::string> ValidateMpcBacksteppingSettings(const MpcBacksteppingSettings& settings);
+
+class MpcBacksteppingController final : public TrackingController {
+ public:
+  /// Settings must have passed ValidateMpcBacksteppingSettings.
+  MpcBacksteppingController(const HelicopterParameters& params, const MpcBacksteppingSettings& settings);
+
+  double SamplePeriod() const override { return settings_.inner_sample_time_s; }
+  void Reset() noexcept override;
+  ControlStatus Step(const Measurement& measurement, const ReferenceSample& reference,
+                     ControllerOutput* output) noexcept override;
+
+  const OuterLoopCommand& last_outer_command() const { return outer_command_; }
+
+ private:
+  HelicopterParameters params_;
+  MpcBacksteppingSettings settings_;
+  OuterLoopMpc outer_;
+  BacksteppingAttitude inner_;
+  int inner_steps_per_outer_ = 1;
+  int step_count_ = 0;
+  OuterLoopCommand outer_command_;            // zero-order hold of the outer loop between its samples
+  Vec3 previous_euler_desired_ = Vec3::Zero();
+  Vec3 euler_desired_rate_ = Vec3::Zero();    // backward difference over Delta t, for the eta_d_dot extension
+  bool has_previous_ = false;
+};
+
+}  // namespace helitrack

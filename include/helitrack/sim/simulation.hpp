@@ -1,0 +1,64 @@
+#pragma once
+// The closed loop of Section V: the plant integrated with RK4 at a fine fixed step, a controller sampled at its own
+// period with a zero-order hold on its inputs, a wind gust switched on at a given time.
+#include <optional>
+#include <string>
+#include <vector>
+
+#include "helitrack/control/controller.hpp"
+#include "helitrack/control/reference.hpp"
+#include "helitrack/model/helicopter.hpp"
+
+namespace helitrack {
+
+/// The paper's persistent gust: a constant wind velocity switched on at a time (notes item 7: it enters the
+/// position kinematics, Pdot = V + V_wind).
+struct GustSettings {
+  bool enabled = true;
+  Vec3 velocity_ned_mps = Vec3(1.0, 1.0, 0.5);
+  double onset_s = 15.0;
+};
+
+struct SimulationSettings {
+  double duration_s = 40.0;
+  double plant_step_s = 0.001;  ///< RK4 step; the controller period must be an integer multiple of it
+  PlantOptions plant;
+  PlantState initial_state;
+  GustSettings gust;
+  /// A run fails (diverged) when the position error exceeds this, or a state is non-finite [m].
+  double divergence_position_error_m = 50.0;
+};
+
+/// Returns a one-line message naming the first inconsistent setting, or nothing.
+std::optional<std::string> ValidateSimulationSettings(const SimulationSettings& settings, double controller_period_s);
+
+/// Wind at time t: the kinematic gust (and, later, turbulence).
+Disturbance WindAt(const SimulationSettings& settings, double time_s);
+
+/// Measures the plant: perfect full-state feedback with ground velocity. The seam for sensor noise and estimators.
+Measurement MeasureState(const PlantState& state, const Disturbance& disturbance, double time_s);
+
+/// One logged controller sample.
+struct SimulationSample {
+  double time_s = 0.0;
+  PlantState state;
+  Vec3 ground_velocity_ned_mps = Vec3::Zero();
+  ReferenceSample reference;
+  ControllerOutput output;
+  Vec3 wind_ned_mps = Vec3::Zero();
+};
+
+struct SimulationResult {
+  std::vector<SimulationSample> samples;  ///< one per controller sample, in time order
+  bool failed = false;
+  std::string failure_reason;             ///< empty when the run completed
+  std::vector<double> controller_step_us;  ///< wall time of each controller step [us]
+  double wall_s = 0.0;                     ///< wall time of the whole run [s]
+};
+
+/// Runs the closed loop from settings.initial_state for settings.duration_s. The controller is Reset() first.
+/// Stops early, marked failed, when the state becomes non-finite or the error exceeds the divergence bound.
+SimulationResult Simulate(const HelicopterParameters& params, const SimulationSettings& settings,
+                          const Trajectory& trajectory, TrackingController& controller);
+
+}  // namespace helitrack

@@ -1,0 +1,140 @@
+#include "helitrack/control/cascaded_pid.hpp"
+
+#include <cmath>
+
+#include <Eigen/LU>
+
+#include "helitrack/math/rotation.hpp"
+
+namespace helitrack {
+namespace {
+
+Vec3 ClampAbs(const Vec3& v, const Vec3& limit) { return v.cwiseMax(-limit).cwiseMin(limit); }
+
+}  // namespace
+
+std::optional<std::string> ValidateCascadedPidSettings(const CascadedPidSettings& s) {
+  if (!(s.sample_time_s > 0.0)) return "controller.sample_time_s must be positive";
+  const struct {
+    const char* name;
+    const Vec3& v;
+  } gains[] = {{"position_p", s.position_p}, {"velocity_p", s.velocity_p}, {"velocity_i", s.velocity_i},
+               {"velocity_d", s.velocity_d}, {"attitude_p", s.attitude_p}, {"rate_p", s.rate_p},
+               {"rate_i", s.rate_i},         {"rate_d", s.rate_d}};
+  for (const auto& g : gains)
+    if ((g.v.array() < 0.0).any()) return std::string("controller.") + g.name + " must be non-negative";
+  if (!(s.tilt_max_rad > 0.0 && s.tilt_max_rad < 0.5 * kPi)) return "controller.tilt_max_rad must be in (0, pi/2)";
+  if (!(s.thrust_max_n > s.thrust_min_n && s.thrust_min_n >= 0.0))
+    return "controller.thrust_max_n must exceed controller.thrust_min_n >= 0";
+  if (!(s.max_speed_mps > 0.0)) return "controller.max_speed_mps must be positive";
+  if (!((s.rate_max_radps.array() > 0.0).all())) return "controller.rate_max_radps must be positive";
+  return std::nullopt;
+}
+
+CascadedPid::CascadedPid(const HelicopterParameters& params, const CascadedPidSettings& settings)
+    : params_(params), settings_(settings) {}
+
+void CascadedPid::Reset() noexcept {
+  velocity_integral_.setZero();
+  rate_integral_.setZero();
+  previous_velocity_error_.setZero();
+  previous_rate_error_.setZero();
+  has_previous_ = false;
+}
+
+ControlStatus CascadedPid::Step(const Measurement& m, const ReferenceSample& ref, ControllerOutput* out) noexcept {
+  const CascadedPidSettings& s = settings_;
+  const double dt = s.sample_time_s;
+  const double mass = params_.mass_kg, g = params_.gravity_mps2;
+  const bool finite = m.AllFinite() && ref.position_ned_m.allFinite() && ref.velocity_ned_mps.allFinite() &&
+                      ref.acceleration_ned_mps2.allFinite() && std::isfinite(ref.yaw_rad) &&
+                      std::abs(m.euler_rad.y()) < 0.5 * kPi;
+  if (!finite) {
+    // Safe output: hover thrust, level rotor, tail thrust balancing the hover reaction torque.
+    out->inputs = RotorInputs{params_.WeightN(), -MainRotorReactionTorque(params_, params_.WeightN()) /
+                                                     params_.tail_rotor_hub_m.x(), 0.0, 0.0};
+    out->euler_desired_rad = Vec3(0.0, 0.0, std::isfinite(ref.yaw_rad) ? ref.yaw_rad : 0.0);
+    out->saturated = false;
+    out->status = ControlStatus::kInvalidInput;
+    return out->status;
+  }
+  bool saturated = false;
+
+  // Position P with velocity feed-forward, limited speed.
+  Vec3 velocity_sp = ref.velocity_ned_mps + s.position_p.cwiseProduct(ref.position_ned_m - m.position_ned_m);
+  if (velocity_sp.norm() > s.max_speed_mps) {
+    velocity_sp *= s.max_speed_mps / velocity_sp.norm();
+    saturated = true;
+  }
+  // Velocity PID with acceleration feed-forward; derivative on the error, zero on the first sample.
+  const Vec3 velocity_error = velocity_sp - m.velocity_ned_mps;
+  const Vec3 velocity_error_rate = has_previous_ ? Vec3((velocity_error - previous_velocity_error_) / dt) : Vec3::Zero();
+  Vec3 accel_sp = ref.acceleration_ned_mps2 + s.velocity_p.cwiseProduct(velocity_error) + velocity_integral_ +
+                  s.velocity_d.cwiseProduct(velocity_error_rate);
+
+  // Thrust vector T b3 = m (g e3 - a_sp), b3 = body z in NED. Vertical priority: the vertical part is limited first,
+  // the horizontal part gets what the tilt limit and the thrust ceiling leave (PX4's thrust-vector saturation).
+  Vec3 thrust_vector = mass * (Vec3(0.0, 0.0, g) - accel_sp);
+  const double t_max = s.thrust_max_n, t_min = std::max(s.thrust_min_n, 1e-3 * params_.WeightN());
+  double vertical = std::clamp(thrust_vector.z(), t_min * std::cos(s.tilt_max_rad), t_max);
+  bool vertical_saturated = vertical != thrust_vector.z();
+  Vec2 horizontal = thrust_vector.head<2>();
+  const double horizontal_max =
+      std::min(vertical * std::tan(s.tilt_max_rad), std::sqrt(std::max(0.0, t_max * t_max - vertical * vertical)));
+  bool horizontal_saturated = false;
+  if (horizontal.norm() > horizontal_max) {
+    horizontal *= horizontal_max / horizontal.norm();
+    horizontal_saturated = true;
+  }
+  thrust_vector = Vec3(horizontal.x(), horizontal.y(), vertical);
+  saturated = saturated || vertical_saturated || horizontal_saturated;
+
+  // Anti-windup: integrate only while the axis' output is not saturated (PX4 freezes the integrator).
+  const Vec3 increment = s.velocity_i.cwiseProduct(velocity_error) * dt;
+  if (!horizontal_saturated) velocity_integral_.head<2>() += increment.head<2>();
+  if (!vertical_saturated) velocity_integral_.z() += increment.z();
+  velocity_integral_ = ClampAbs(velocity_integral_, Vec3::Constant(s.velocity_integral_limit_mps2));
+  previous_velocity_error_ = velocity_error;
+
+  // Desired attitude: body z along the thrust vector, body x toward the desired yaw.
+  const double thrust = thrust_vector.norm();
+  const Vec3 b3 = thrust_vector / thrust;
+  const Vec3 heading(std::cos(ref.yaw_rad), std::sin(ref.yaw_rad), 0.0);
+  const Vec3 b2 = b3.cross(heading).normalized();
+  Mat3 r_desired;
+  r_desired.col(0) = b2.cross(b3);
+  r_desired.col(1) = b2;
+  r_desired.col(2) = b3;
+  const Mat3 r = RotationBodyToNed(m.euler_rad);
+
+  // Attitude P on the rotation error (body frame), then the body-rate PID with gyroscopic compensation.
+  const Eigen::AngleAxisd error_rotation(Mat3(r.transpose() * r_desired));
+  Vec3 rate_sp = s.attitude_p.cwiseProduct(error_rotation.angle() * error_rotation.axis());
+  rate_sp = ClampAbs(rate_sp, s.rate_max_radps);
+  const Vec3 rate_error = rate_sp - m.omega_body_radps;
+  const Vec3 rate_error_rate = has_previous_ ? Vec3((rate_error - previous_rate_error_) / dt) : Vec3::Zero();
+  previous_rate_error_ = rate_error;
+  has_previous_ = true;
+  const Vec3& inertia = params_.inertia_diag_kgm2;
+  const Vec3 angular_accel_sp = s.rate_p.cwiseProduct(rate_error) + rate_integral_ + s.rate_d.cwiseProduct(rate_error_rate);
+  const Vec3 torque = inertia.cwiseProduct(angular_accel_sp) +
+                      m.omega_body_radps.cross(inertia.cwiseProduct(m.omega_body_radps));
+
+  // Rotor inputs through eq (13), then their limits.
+  const double thrust_main = std::clamp(thrust, s.thrust_min_n, s.thrust_max_n);
+  const TorqueInputMap map = ComputeTorqueInputMap(params_, thrust_main);
+  const Vec3 v_c = map.a.partialPivLu().solve(torque - map.b);
+  const Vec3 limits(s.tilt_input_max_rad, s.tilt_input_max_rad, s.thrust_tail_max_n);
+  const Vec3 v_limited = ClampAbs(v_c, limits);
+  const bool input_saturated = (v_limited - v_c).cwiseAbs().maxCoeff() > 0.0;
+  if (!input_saturated) rate_integral_ += s.rate_i.cwiseProduct(rate_error) * dt;
+  saturated = saturated || input_saturated;
+
+  out->inputs = RotorInputs{thrust_main, v_limited.z(), v_limited.x(), v_limited.y()};
+  out->euler_desired_rad = EulerFromRotation(r_desired);
+  out->saturated = saturated;
+  out->status = saturated ? ControlStatus::kSaturated : ControlStatus::kOk;
+  return out->status;
+}
+
+}  // namespace helitrack

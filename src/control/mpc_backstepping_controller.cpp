@@ -1,0 +1,85 @@
+#include "helitrack/control/mpc_backstepping_controller.hpp"
+
+#include <cmath>
+
+#include "helitrack/math/rotation.hpp"
+
+namespace helitrack {
+namespace {
+
+int RatioOrZero(double outer, double inner) {
+  if (!(inner > 0.0) || !(outer > 0.0)) return 0;
+  const double ratio = outer / inner;
+  const double rounded = std::round(ratio);
+  return std::abs(ratio - rounded) <= 1e-9 * rounded && rounded >= 1.0 ? static_cast<int>(rounded) : 0;
+}
+
+ControlStatus Worse(ControlStatus a, ControlStatus b) { return static_cast<int>(a) >= static_cast<int>(b) ? a : b; }
+
+}  // namespace
+
+std::optional<std::string> ValidateMpcBacksteppingSettings(const MpcBacksteppingSettings& s) {
+  if (!(s.inner_sample_time_s > 0.0)) return "controller.inner.sample_time_s must be positive";
+  if (!(s.outer.sample_time_s > 0.0)) return "controller.outer.sample_time_s must be positive";
+  if (RatioOrZero(s.outer.sample_time_s, s.inner_sample_time_s) == 0)
+    return "controller.outer.sample_time_s (" + std::to_string(s.outer.sample_time_s) +
+           ") must be an integer multiple of controller.inner.sample_time_s (" +
+           std::to_string(s.inner_sample_time_s) + ")";
+  return std::nullopt;
+}
+
+MpcBacksteppingController::MpcBacksteppingController(const HelicopterParameters& params,
+                                                     const MpcBacksteppingSettings& settings)
+    : params_(params),
+      settings_(settings),
+      outer_(params, settings.outer),
+      inner_(params, settings.inner),
+      inner_steps_per_outer_(std::max(1, RatioOrZero(settings.outer.sample_time_s, settings.inner_sample_time_s))) {
+  Reset();
+}
+
+void MpcBacksteppingController::Reset() noexcept {
+  outer_.Reset();
+  step_count_ = 0;
+  outer_command_ = OuterLoopCommand{};
+  outer_command_.thrust_main_n = params_.WeightN();
+  previous_euler_desired_.setZero();
+  euler_desired_rate_.setZero();
+  has_previous_ = false;
+}
+
+ControlStatus MpcBacksteppingController::Step(const Measurement& m, const ReferenceSample& reference,
+                                              ControllerOutput* output) noexcept {
+  ControlStatus outer_status = outer_command_.status;
+  if (step_count_ % inner_steps_per_outer_ == 0) {
+    const TranslationalMeasurement translational{m.position_ned_m, m.velocity_ned_mps, m.euler_rad};
+    outer_status = outer_.Update(translational, reference, &outer_command_);
+    // eta_d_dot for the optional feed-forward: backward difference of the held attitude command, yaw unwrapped.
+    if (has_previous_ && IsUsable(outer_status)) {
+      Vec3 delta = outer_command_.euler_desired_rad - previous_euler_desired_;
+      delta.z() = WrapAngle(delta.z());
+      euler_desired_rate_ = delta / settings_.outer.sample_time_s;
+      euler_desired_rate_.z() = outer_command_.yaw_rate_desired_radps;
+    } else {
+      euler_desired_rate_ = Vec3(0.0, 0.0, outer_command_.yaw_rate_desired_radps);
+    }
+    previous_euler_desired_ = outer_command_.euler_desired_rad;
+    has_previous_ = IsUsable(outer_status);
+  }
+  ++step_count_;
+
+  const AttitudeMeasurement attitude{m.euler_rad, m.omega_body_radps};
+  const AttitudeCommand command{outer_command_.euler_desired_rad, euler_desired_rate_, outer_command_.thrust_main_n};
+  BacksteppingOutput inner_output;
+  const ControlStatus inner_status = inner_.Update(attitude, command, &inner_output);
+
+  output->inputs = inner_output.inputs;
+  output->euler_desired_rad = outer_command_.euler_desired_rad;
+  output->saturated = inner_output.saturated || outer_command_.thrust_saturated || outer_command_.tilt_saturated;
+  ControlStatus status = Worse(outer_status, inner_status);
+  if (status == ControlStatus::kOk && output->saturated) status = ControlStatus::kSaturated;
+  output->status = status;
+  return status;
+}
+
+}  // namespace helitrack

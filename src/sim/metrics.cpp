@@ -1,0 +1,87 @@
+#include "helitrack/sim/metrics.hpp"
+
+#include <algorithm>
+#include <cmath>
+#include <limits>
+
+namespace helitrack {
+namespace {
+
+double Percentile(std::vector<double> values, double q) {
+  if (values.empty()) return 0.0;
+  const auto index = static_cast<std::size_t>(std::round(q * static_cast<double>(values.size() - 1)));
+  std::nth_element(values.begin(), values.begin() + static_cast<long>(index), values.end());
+  return values[index];
+}
+
+}  // namespace
+
+RunMetrics ComputeMetrics(const HelicopterParameters& params, const SimulationSettings& settings,
+                          const SimulationResult& result) {
+  RunMetrics m;
+  m.failed = result.failed;
+  const auto& samples = result.samples;
+  if (samples.empty()) {
+    m.failed = true;
+    return m;
+  }
+  const double t_end = samples.back().time_s;
+  const double last_window_start = t_end - 10.0;
+  const bool gust = settings.gust.enabled && settings.gust.onset_s <= t_end;
+  double sum_sq = 0.0, sum_sq_last = 0.0, max_after_gust = 0.0;
+  long n_last = 0, n_saturated = 0;
+  std::optional<double> last_time_above;  // last sample after onset with error >= threshold
+  m.T_M_min_N = m.T_T_min_N = std::numeric_limits<double>::infinity();
+  m.T_M_max_N = m.T_T_max_N = -std::numeric_limits<double>::infinity();
+  constexpr double kLimitSlack = 1e-9;
+  for (const SimulationSample& s : samples) {
+    const double e = (s.state.position_ned_m - s.reference.position_ned_m).norm();
+    const RotorInputs& u = s.output.inputs;
+    m.all_finite = m.all_finite && s.state.AllFinite() && std::isfinite(u.thrust_main_n) &&
+                   std::isfinite(u.thrust_tail_n) && std::isfinite(u.tilt_lon_rad) && std::isfinite(u.tilt_lat_rad);
+    sum_sq += e * e;
+    m.max_pos_error_m = std::max(m.max_pos_error_m, e);
+    if (s.time_s >= last_window_start - 1e-9) {
+      sum_sq_last += e * e;
+      ++n_last;
+    }
+    if (gust && s.time_s >= settings.gust.onset_s) {
+      max_after_gust = std::max(max_after_gust, e);
+      if (e >= kRecoveryThresholdM) last_time_above = s.time_s;
+    }
+    m.max_abs_a_rad = std::max(m.max_abs_a_rad, std::abs(u.tilt_lon_rad));
+    m.max_abs_b_rad = std::max(m.max_abs_b_rad, std::abs(u.tilt_lat_rad));
+    m.T_M_min_N = std::min(m.T_M_min_N, u.thrust_main_n);
+    m.T_M_max_N = std::max(m.T_M_max_N, u.thrust_main_n);
+    m.T_T_min_N = std::min(m.T_T_min_N, u.thrust_tail_n);
+    m.T_T_max_N = std::max(m.T_T_max_N, u.thrust_tail_n);
+    if (s.output.saturated) ++n_saturated;
+    const bool inside = u.thrust_main_n >= -kLimitSlack && u.thrust_main_n <= params.thrust_main_max_n + kLimitSlack &&
+                        std::abs(u.tilt_lon_rad) <= params.tilt_max_rad + kLimitSlack &&
+                        std::abs(u.tilt_lat_rad) <= params.tilt_max_rad + kLimitSlack &&
+                        std::abs(u.thrust_tail_n) <= params.thrust_tail_max_n + kLimitSlack;
+    m.inputs_within_limits = m.inputs_within_limits && inside;
+  }
+  const double n = static_cast<double>(samples.size());
+  m.rms_pos_error_m = std::sqrt(sum_sq / n);
+  m.rms_pos_error_last10s_m = n_last > 0 ? std::sqrt(sum_sq_last / static_cast<double>(n_last)) : 0.0;
+  if (gust) {
+    m.max_pos_error_after_gust_m = max_after_gust;
+    if (!last_time_above) {
+      m.recovery_time_s = 0.0;
+    } else if (*last_time_above < samples.back().time_s) {
+      // The error is below the threshold from the next sample on.
+      const double period = samples.size() > 1 ? samples[1].time_s - samples[0].time_s : 0.0;
+      m.recovery_time_s = *last_time_above + period - settings.gust.onset_s;
+    }  // else: never recovered within the run, left empty
+  }
+  m.saturated_fraction = static_cast<double>(n_saturated) / n;
+  m.controller_step_us_p50 = Percentile(result.controller_step_us, 0.50);
+  m.controller_step_us_p99 = Percentile(result.controller_step_us, 0.99);
+  m.wall_s = result.wall_s;
+  m.realtime_factor = result.wall_s > 0.0 ? t_end / result.wall_s : 0.0;
+  m.failed = m.failed || !m.all_finite;
+  return m;
+}
+
+}  // namespace helitrack

@@ -1,0 +1,107 @@
+#include "helitrack/sim/simulation.hpp"
+
+#include <chrono>
+#include <cmath>
+
+#include "helitrack/math/rk4.hpp"
+
+namespace helitrack {
+namespace {
+
+// Number of plant steps per controller sample, or 0 when the ratio is not a whole number.
+long StepsPerSample(double controller_period_s, double plant_step_s) {
+  if (!(plant_step_s > 0.0) || !(controller_period_s > 0.0)) return 0;
+  const double ratio = controller_period_s / plant_step_s;
+  const double rounded = std::round(ratio);
+  return rounded >= 1.0 && std::abs(ratio - rounded) <= 1e-9 * rounded ? static_cast<long>(rounded) : 0;
+}
+
+}  // namespace
+
+std::optional<std::string> ValidateSimulationSettings(const SimulationSettings& s, double controller_period_s) {
+  if (!(s.duration_s > 0.0)) return "duration_s must be positive, got " + std::to_string(s.duration_s);
+  if (!(s.plant_step_s > 0.0)) return "plant.step_s must be positive, got " + std::to_string(s.plant_step_s);
+  if (StepsPerSample(controller_period_s, s.plant_step_s) == 0)
+    return "the controller period (" + std::to_string(controller_period_s) +
+           " s) must be an integer multiple of plant.step_s (" + std::to_string(s.plant_step_s) + " s)";
+  if (!s.initial_state.AllFinite()) return "initial_state must be finite";
+  if (!(std::abs(s.initial_state.euler_rad.y()) < 0.5 * kPi))
+    return "initial_state.euler_rad: pitch must be within (-pi/2, pi/2)";
+  if (!s.gust.velocity_ned_mps.allFinite() || !std::isfinite(s.gust.onset_s)) return "wind.gust must be finite";
+  return std::nullopt;
+}
+
+Disturbance WindAt(const SimulationSettings& s, double time_s) {
+  Disturbance d;
+  if (s.gust.enabled && time_s >= s.gust.onset_s) d.wind_kinematic_ned_mps = s.gust.velocity_ned_mps;
+  return d;
+}
+
+Measurement MeasureState(const PlantState& state, const Disturbance& disturbance, double time_s) {
+  Measurement m;
+  m.time_s = time_s;
+  m.position_ned_m = state.position_ned_m;
+  m.velocity_ned_mps = GroundVelocity(state, disturbance);
+  m.euler_rad = state.euler_rad;
+  m.omega_body_radps = state.omega_body_radps;
+  return m;
+}
+
+SimulationResult Simulate(const HelicopterParameters& params, const SimulationSettings& s,
+                          const Trajectory& trajectory, TrackingController& controller) {
+  using Clock = std::chrono::steady_clock;
+  const auto run_start = Clock::now();
+  SimulationResult result;
+  const double period = controller.SamplePeriod();
+  const long steps_per_sample = std::max(1L, StepsPerSample(period, s.plant_step_s));
+  const double h = period / static_cast<double>(steps_per_sample);
+  const long samples = static_cast<long>(std::floor(s.duration_s / period + 1e-9)) + 1;
+  result.samples.reserve(static_cast<std::size_t>(samples));
+  result.controller_step_us.reserve(static_cast<std::size_t>(samples));
+
+  controller.Reset();
+  PlantState state = s.initial_state;
+  for (long k = 0; k < samples; ++k) {
+    const double t = static_cast<double>(k) * period;
+    const Disturbance wind = WindAt(s, t);
+    SimulationSample sample;
+    sample.time_s = t;
+    sample.state = state;
+    sample.ground_velocity_ned_mps = GroundVelocity(state, wind);
+    sample.reference = trajectory.Sample(t);
+    sample.wind_ned_mps = wind.wind_kinematic_ned_mps;
+
+    const Measurement measurement = MeasureState(state, wind, t);
+    const auto step_start = Clock::now();
+    controller.Step(measurement, sample.reference, &sample.output);
+    const auto step_end = Clock::now();
+    result.controller_step_us.push_back(std::chrono::duration<double, std::micro>(step_end - step_start).count());
+    result.samples.push_back(sample);
+
+    const double error = (state.position_ned_m - sample.reference.position_ned_m).norm();
+    if (!state.AllFinite() || !std::isfinite(error)) {
+      result.failed = true;
+      result.failure_reason = "non-finite state at t = " + std::to_string(t) + " s";
+      break;
+    }
+    if (error > s.divergence_position_error_m) {
+      result.failed = true;
+      result.failure_reason = "diverged: position error " + std::to_string(error) + " m at t = " +
+                              std::to_string(t) + " s";
+      break;
+    }
+    if (k + 1 == samples) break;  // the last sample is logged, not integrated past the end
+    const RotorInputs held = sample.output.inputs;  // zero-order hold over the controller period
+    for (long i = 0; i < steps_per_sample; ++i) {
+      const double ti = t + static_cast<double>(i) * h;
+      // The wind is held over each plant step, so a gust switched on at a step boundary is not smeared by RK4.
+      const Disturbance wind_i = WindAt(s, ti);
+      const auto f = [&](double, const PlantState& x) { return PlantDerivative(params, s.plant, x, held, wind_i); };
+      state = Rk4Step(f, ti, state, h);
+    }
+  }
+  result.wall_s = std::chrono::duration<double>(Clock::now() - run_start).count();
+  return result;
+}
+
+}  // namespace helitrack

@@ -1,0 +1,169 @@
+// Scenario files, `--set` overrides, and `helitrack run`: good input resolves to the paper's Section V, bad input
+// gives exit 2 with one line naming the problem and leaves existing results untouched.
+#include <gtest/gtest.h>
+
+#include <filesystem>
+#include <fstream>
+#include <nlohmann/json.hpp>
+
+#include "helitrack/io/config_reader.hpp"
+#include "helitrack/io/scenario_io.hpp"
+#include "test_util.hpp"
+
+namespace helitrack {
+namespace {
+
+namespace fs = std::filesystem;
+const std::string kCli = HELITRACK_CLI;
+const std::string kPaperScenario = test::SourcePath("config/paper_helix.yaml");
+
+TEST(Scenario, PaperScenarioResolvesToSectionV) {
+  const io::Scenario s = io::LoadScenario(kPaperScenario);
+  EXPECT_EQ(s.simulation.initial_state.position_ned_m, Vec3(1.5, 0.0, -1.0));
+  EXPECT_EQ(s.simulation.initial_state.euler_rad, Vec3(0.0, 0.0, 0.5));
+  EXPECT_EQ(s.simulation.initial_state.velocity_ned_mps, Vec3::Zero());
+  EXPECT_EQ(s.simulation.plant.force_model, ForceModel::kPaper);
+  EXPECT_DOUBLE_EQ(s.simulation.duration_s, 40.0);
+  EXPECT_EQ(s.simulation.gust.velocity_ned_mps, Vec3(1.0, 1.0, 0.5));
+  EXPECT_DOUBLE_EQ(s.simulation.gust.onset_s, 15.0);
+  // The helix P_d = (2 cos(t/3), 2 sin(t/3), -1 - t) at t = 3 s.
+  const auto trajectory = io::MakeTrajectory(s.trajectory);
+  const ReferenceSample ref = trajectory->Sample(3.0);
+  EXPECT_LT((ref.position_ned_m - Vec3(2.0 * std::cos(1.0), 2.0 * std::sin(1.0), -4.0)).norm(), 1e-12);
+  const OuterLoopMpcSettings& o = s.controller.mpc_backstepping.outer;
+  EXPECT_EQ(o.height.cost_horizon, 5);
+  EXPECT_EQ(o.height.control_horizon, 3);
+  EXPECT_EQ(o.height.state_weight, Eigen::Vector2d(20.0, 15.0));
+  EXPECT_DOUBLE_EQ(o.height.input_weight, 0.05);
+  EXPECT_EQ(o.horizontal.cost_horizon, 10);
+  EXPECT_EQ(o.horizontal.control_horizon, 6);
+  EXPECT_EQ(o.horizontal.state_weight, Eigen::Vector4d(5.0, 15.0, 5.0, 15.0));
+  EXPECT_DOUBLE_EQ(o.horizontal.input_weight, 85.0);
+  EXPECT_DOUBLE_EQ(s.vehicle.mass_kg, 8.2);
+  // The resolved scenario names every setting used, defaults included.
+  EXPECT_TRUE(s.resolved["vehicle"].contains("hub_stiffness_nm_per_rad"));
+  EXPECT_TRUE(s.resolved["controller"]["outer"].contains("tilt_max_rad"));
+  EXPECT_TRUE(s.resolved.contains("divergence_position_error_m"));
+}
+
+TEST(Scenario, SetOverridesAnyScalarByDottedPath) {
+  const io::Scenario s = io::LoadScenario(
+      kPaperScenario, {{"plant.fidelity=full", "duration_s=60", "vehicle.mass_kg=9", "controller.outer.height.input_weight=0.1"}, ""});
+  EXPECT_EQ(s.simulation.plant.force_model, ForceModel::kFull);
+  EXPECT_DOUBLE_EQ(s.simulation.duration_s, 60.0);
+  EXPECT_DOUBLE_EQ(s.vehicle.mass_kg, 9.0);
+  EXPECT_DOUBLE_EQ(s.controller.mpc_backstepping.outer.height.input_weight, 0.1);
+  EXPECT_EQ(s.resolved["plant"]["fidelity"], "full");
+}
+
+struct BadScenarioCase {
+  const char* name;
+  const char* yaml_or_override;  // a scenario text, or "--set KEY=VALUE" against the paper scenario
+  const char* expected_message;
+};
+
+const BadScenarioCase kBadScenarios[] = {
+    {"unknown_key", "duration: 40\n", "unknown setting 'duration'"},
+    {"unknown_nested_key", "plant:\n  fidelty: full\n", "unknown setting 'plant.fidelty'"},
+    {"wrong_type", "duration_s: forty\n", "duration_s: expected a number, got 'forty'"},
+    {"wrong_enum", "plant:\n  fidelity: exact\n", "plant.fidelity: expected one of paper|full, got 'exact'"},
+    {"negative_duration", "duration_s: -5\n", "duration_s must be positive"},
+    {"missing_vehicle_file", "vehicle:\n  file: vehicles/none.yaml\n", "vehicles/none.yaml"},
+    {"bad_vehicle_value", "vehicle:\n  mass_kg: -2\n", "vehicle.mass_kg must be positive"},
+    {"rate_not_multiple", "plant:\n  step_s: 0.003\n", "integer multiple of plant.step_s"},
+    {"outer_rate_not_multiple", "controller:\n  inner:\n    sample_time_s: 0.015\n",
+     "controller.outer.sample_time_s (0.050000) must be an integer multiple"},
+    {"set_unknown_key", "--set plant.fidelty=full", "unknown setting 'plant.fidelty'"},
+    {"set_bad_value", "--set duration_s=abc", "duration_s: expected a number, got 'abc'"},
+    {"set_without_value", "--set duration_s", "--set expects KEY=VALUE"},
+    {"control_horizon_too_long", "--set controller.outer.height.control_horizon=9",
+     "controller.outer.height.control_horizon must be between 1 and cost_horizon (5)"},
+};
+
+class BadScenario : public ::testing::TestWithParam<BadScenarioCase> {};
+
+// Writes the case's scenario beside a copy of the config tree, so relative file references resolve.
+std::string CaseArguments(const test::ScratchDir& dir, const BadScenarioCase& c) {
+  const std::string text = c.yaml_or_override;
+  if (text.rfind("--set", 0) == 0) return kPaperScenario + " " + text;
+  fs::copy(test::SourcePath("config"), dir.path() / "config", fs::copy_options::recursive);
+  // The case's keys are merged over the paper scenario, so each case changes exactly one thing.
+  YAML::Node base = YAML::LoadFile(kPaperScenario);
+  io::MergeInto(base, YAML::Load(text));
+  std::ofstream(dir.path() / "config" / "case.yaml") << base;
+  return (dir.path() / "config" / "case.yaml").string();
+}
+
+TEST_P(BadScenario, CliExitsTwoWithOneLineAndLeavesExistingResults) {
+  const test::ScratchDir dir(GetParam().name);
+  const fs::path out = dir.path() / "results";
+  fs::create_directories(out);
+  std::ofstream(out / "keep.txt") << "previous results\n";
+  const test::CommandResult r = test::RunCommand(kCli + " run " + CaseArguments(dir, GetParam()) + " --out " + out.string());
+  EXPECT_EQ(r.exit_code, 2) << r.output;
+  EXPECT_NE(r.output.find(GetParam().expected_message), std::string::npos) << r.output;
+  EXPECT_EQ(std::count(r.output.begin(), r.output.end(), '\n'), 1) << r.output;
+  EXPECT_TRUE(fs::exists(out / "keep.txt"));
+  EXPECT_FALSE(fs::exists(out / "summary.json"));
+  for (const auto& entry : fs::directory_iterator(dir.path()))  // no staging folder left behind
+    EXPECT_EQ(entry.path().filename().string().find(".partial"), std::string::npos) << entry.path();
+}
+
+INSTANTIATE_TEST_SUITE_P(Cases, BadScenario, ::testing::ValuesIn(kBadScenarios),
+                         [](const auto& info) { return std::string(info.param.name); });
+
+TEST(RunCli, WritesTimeseriesAndSummaryWholeAndReplacesOldResults) {
+  const test::ScratchDir dir("run_ok");
+  const fs::path out = dir.path() / "results";
+  fs::create_directories(out);
+  std::ofstream(out / "stale.txt") << "old\n";
+  const test::CommandResult r =
+      test::RunCommand(kCli + " run " + kPaperScenario + " --set duration_s=2 --out " + out.string());
+  ASSERT_EQ(r.exit_code, 0) << r.output;
+  EXPECT_FALSE(fs::exists(out / "stale.txt"));  // replaced as a whole, not mixed
+  std::ifstream csv(out / "timeseries.csv");
+  std::string header;
+  std::getline(csv, header);
+  for (const char* column : {"t_s", "x_m", "x_ref_m", "vx_mps", "phi_rad", "phi_d_rad", "p_radps", "T_M_N", "T_T_N",
+                             "a_rad", "b_rad", "wind_x_mps"})
+    EXPECT_NE(header.find(column), std::string::npos) << column;
+  int rows = 0;
+  for (std::string line; std::getline(csv, line);) ++rows;
+  EXPECT_EQ(rows, 201);  // 2 s at the 100 Hz inner loop, both ends included
+  const nlohmann::json summary = nlohmann::json::parse(std::ifstream(out / "summary.json"));
+  for (const char* key : {"rms_pos_error_m", "max_pos_error_m", "rms_pos_error_last10s_m",
+                          "max_pos_error_after_gust_m", "recovery_time_s", "max_abs_a_rad", "max_abs_b_rad",
+                          "T_M_min_N", "T_M_max_N", "T_T_min_N", "T_T_max_N", "saturated_fraction", "failed"})
+    EXPECT_TRUE(summary["metrics"].contains(key)) << key;
+  for (const char* key : {"controller_step_us_p50", "controller_step_us_p99", "wall_s", "realtime_factor"})
+    EXPECT_TRUE(summary["timing"].contains(key)) << key;
+  EXPECT_DOUBLE_EQ(summary["scenario"]["duration_s"].get<double>(), 2.0);
+  EXPECT_FALSE(summary["metrics"]["failed"].get<bool>());
+}
+
+TEST(RunCli, DivergedRunWritesWhatItHasMarkedFailedAndExitsOne) {
+  // A tiny thrust ceiling cannot hold the weight: the vehicle falls until the divergence bound.
+  const test::ScratchDir dir("run_diverged");
+  const fs::path out = dir.path() / "results";
+  const test::CommandResult r = test::RunCommand(
+      kCli + " run " + kPaperScenario +
+      " --set controller.outer.thrust_max_n=10 --set divergence_position_error_m=5 --out " + out.string());
+  EXPECT_EQ(r.exit_code, 1) << r.output;
+  const nlohmann::json summary = nlohmann::json::parse(std::ifstream(out / "summary.json"));
+  EXPECT_TRUE(summary["metrics"]["failed"].get<bool>());
+  EXPECT_NE(summary["failure_reason"].get<std::string>().find("diverged"), std::string::npos);
+}
+
+TEST(RunCli, HelpAndVersion) {
+  EXPECT_EQ(test::RunCommand(kCli + " --help").exit_code, 0);
+  const test::CommandResult run_help = test::RunCommand(kCli + " run --help");
+  EXPECT_EQ(run_help.exit_code, 0);
+  EXPECT_NE(run_help.output.find("--set"), std::string::npos);
+  const test::CommandResult version = test::RunCommand(kCli + " --version");
+  EXPECT_EQ(version.exit_code, 0);
+  EXPECT_NE(version.output.find("helitrack 0."), std::string::npos);
+  EXPECT_EQ(test::RunCommand(kCli + " fly").exit_code, 2);
+}
+
+}  // namespace
+}  // namespace helitrack
