@@ -209,6 +209,11 @@ Scenario LoadScenario(const std::string& path, const ScenarioLoadOptions& option
     gr.Finish();
     wr.Finish();
   }
+  {
+    ConfigReader dr = r.Child("disturbance");
+    dr.Read("force_ned_n", &sc.simulation.external_force_ned_n);
+    dr.Finish();
+  }
   r.Read("divergence_position_error_m", &sc.simulation.divergence_position_error_m);
 
   const YAML::Node controller_node =

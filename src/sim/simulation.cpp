@@ -28,11 +28,13 @@ std::optional<std::string> ValidateSimulationSettings(const SimulationSettings& 
   if (!(std::abs(s.initial_state.euler_rad.y()) < 0.5 * kPi))
     return "initial_state.euler_rad: pitch must be within (-pi/2, pi/2)";
   if (!s.gust.velocity_ned_mps.allFinite() || !std::isfinite(s.gust.onset_s)) return "wind.gust must be finite";
+  if (!s.external_force_ned_n.allFinite()) return "disturbance.force_ned_n must be finite";
   return std::nullopt;
 }
 
 Disturbance WindAt(const SimulationSettings& s, double time_s) {
   Disturbance d;
+  d.force_ned_n = s.external_force_ned_n;
   if (s.gust.enabled && time_s >= s.gust.onset_s) d.wind_kinematic_ned_mps = s.gust.velocity_ned_mps;
   return d;
 }

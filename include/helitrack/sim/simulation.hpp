@@ -25,6 +25,8 @@ struct SimulationSettings {
   PlantOptions plant;
   PlantState initial_state;
   GustSettings gust;
+  /// A constant external force on the airframe, from t = 0 (e.g. an unmodelled side force) [N].
+  Vec3 external_force_ned_n = Vec3::Zero();
   /// A run fails (diverged) when the position error exceeds this, or a state is non-finite [m].
   double divergence_position_error_m = 50.0;
 };
@@ -32,7 +34,7 @@ struct SimulationSettings {
 /// Returns a one-line message naming the first inconsistent setting, or nothing.
 std::optional<std::string> ValidateSimulationSettings(const SimulationSettings& settings, double controller_period_s);
 
-/// Wind at time t: the kinematic gust (and, later, turbulence).
+/// Disturbance at time t: the kinematic gust and the constant external force.
 Disturbance WindAt(const SimulationSettings& settings, double time_s);
 
 /// Measures the plant: perfect full-state feedback with ground velocity. The seam for sensor noise and estimators.
