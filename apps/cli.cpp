@@ -19,6 +19,7 @@ int RunCli(int argc, char** argv) {
   };
   add(&AddTrimCommand);
   add(&AddRunCommand);
+  add(&AddCompareCommand);
 
   try {
     app.parse(argc, argv);

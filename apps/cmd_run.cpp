@@ -2,7 +2,6 @@
 #include <fmt/core.h>
 
 #include <filesystem>
-#include <fstream>
 #include <memory>
 #include <string>
 #include <vector>
@@ -11,6 +10,7 @@
 #include "helitrack/io/results_io.hpp"
 #include "helitrack/io/scenario_io.hpp"
 #include "helitrack/sim/metrics.hpp"
+#include "run_common.hpp"
 
 namespace helitrack::app {
 namespace {
@@ -30,18 +30,10 @@ int RunScenario(const RunCliOptions& o) {
   const io::Scenario scenario = io::LoadScenario(o.scenario_file, {o.overrides, ""});
   const std::filesystem::path out =
       o.out_dir.empty() ? std::filesystem::path("results") / scenario.name : std::filesystem::path(o.out_dir);
-  const auto trajectory = io::MakeTrajectory(scenario.trajectory);
-  const auto controller = io::MakeController(scenario.vehicle, scenario.controller);
-  const SimulationResult result = Simulate(scenario.vehicle, scenario.simulation, *trajectory, *controller);
-  const RunMetrics metrics = ComputeMetrics(scenario.vehicle, scenario.simulation, result);
-  const nlohmann::json summary = io::MakeSummary(scenario.resolved, metrics, result);
-  io::WriteDirectoryAtomically(out, [&](const std::filesystem::path& dir) {
-    io::WriteTimeseriesCsv(dir / "timeseries.csv", result);
-    std::ofstream json(dir / "summary.json");
-    json << summary.dump(2) << "\n";
-    json.close();
-    if (!json) throw std::runtime_error("cannot write summary.json");
-  });
+  const RunOutcome outcome = FlyScenario(scenario);
+  const SimulationResult& result = outcome.result;
+  const RunMetrics& metrics = outcome.metrics;
+  io::WriteDirectoryAtomically(out, [&](const std::filesystem::path& dir) { WriteRunFiles(dir, outcome); });
   if (!o.quiet) {
     fmt::print("{}: {} s simulated in {:.3f} s (x{:.0f} real time), {} samples\n", scenario.name,
                scenario.simulation.duration_s, metrics.wall_s, metrics.realtime_factor, result.samples.size());

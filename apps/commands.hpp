@@ -15,6 +15,7 @@ using Action = std::function<int()>;
 
 Action AddTrimCommand(CLI::App& app);
 Action AddRunCommand(CLI::App& app);
+Action AddCompareCommand(CLI::App& app);
 
 int RunCli(int argc, char** argv);
 
