@@ -1,0 +1,63 @@
+// Plant and closed-loop benchmarks (issue #6). Run: make bench (results in build/bench/results.json).
+#include <benchmark/benchmark.h>
+
+#include "helitrack/io/scenario_io.hpp"
+#include "helitrack/math/rk4.hpp"
+#include "helitrack/model/helicopter.hpp"
+#include "helitrack/model/trim.hpp"
+#include "helitrack/sim/simulation.hpp"
+
+namespace helitrack {
+namespace {
+
+PlantState SomeState() {
+  PlantState x;
+  x.position_ned_m = Vec3(1.0, -2.0, -3.0);
+  x.velocity_ned_mps = Vec3(0.5, 0.3, -1.0);
+  x.euler_rad = Vec3(0.05, -0.03, 0.4);
+  x.omega_body_radps = Vec3(0.1, -0.2, 0.05);
+  return x;
+}
+
+void BM_PlantDerivative(benchmark::State& state) {
+  const HelicopterParameters p;
+  const PlantOptions options{static_cast<ForceModel>(state.range(0))};
+  const RotorInputs u{82.0, 4.2, 0.01, -0.005};
+  PlantState x = SomeState();
+  for (auto _ : state) {
+    benchmark::DoNotOptimize(x);
+    PlantState dx = PlantDerivative(p, options, x, u, Disturbance{});
+    benchmark::DoNotOptimize(dx);
+  }
+}
+BENCHMARK(BM_PlantDerivative)->Arg(0)->Arg(1)->ArgName("full_force_model");
+
+void BM_Rk4Step(benchmark::State& state) {
+  const HelicopterParameters p;
+  const PlantOptions options;
+  const RotorInputs u{82.0, 4.2, 0.01, -0.005};
+  PlantState x = SomeState();
+  const auto f = [&](double, const PlantState& s) { return PlantDerivative(p, options, s, u, Disturbance{}); };
+  for (auto _ : state) {
+    benchmark::DoNotOptimize(x);
+    PlantState next = Rk4Step(f, 0.0, x, 1e-3);
+    benchmark::DoNotOptimize(next);
+  }
+}
+BENCHMARK(BM_Rk4Step);
+
+void BM_PaperScenario(benchmark::State& state) {
+  const io::Scenario scenario = io::LoadScenario(std::string(HELITRACK_SOURCE_DIR) + "/config/paper_helix.yaml");
+  const auto trajectory = io::MakeTrajectory(scenario.trajectory);
+  const auto controller = io::MakeController(scenario.vehicle, scenario.controller);
+  for (auto _ : state) {
+    SimulationResult r = Simulate(scenario.vehicle, scenario.simulation, *trajectory, *controller);
+    benchmark::DoNotOptimize(r.samples.data());
+    if (r.failed) state.SkipWithError("the paper scenario failed");
+  }
+  state.counters["simulated_s"] = scenario.simulation.duration_s;
+}
+BENCHMARK(BM_PaperScenario)->Unit(benchmark::kMillisecond);
+
+}  // namespace
+}  // namespace helitrack
