@@ -2,14 +2,66 @@
 
 #include <algorithm>
 #include <cmath>
+#include <sstream>
 
 #include "helitrack/math/rotation.hpp"
 
 namespace helitrack {
 
+namespace {
+
+std::string Message(const std::string& field, const std::string& requirement, double value) {
+  std::ostringstream out;
+  out << field << " must be " << requirement << ", got " << value;
+  return out.str();
+}
+
+Vec4 AsVec4(const RotorInputs& u) { return Vec4(u.thrust_main_n, u.thrust_tail_n, u.tilt_lon_rad, u.tilt_lat_rad); }
+
+RotorInputs AsRotorInputs(const Vec4& v) { return RotorInputs{v[0], v[1], v[2], v[3]}; }
+
+Vec4 Clamp(const Vec4& v, const Vec4& lower, const Vec4& upper) { return v.cwiseMax(lower).cwiseMin(upper); }
+
+Vec4 ServoRateLimits(const PlantFidelityParameters& f) {
+  return Vec4(f.servo_rate_limit_thrust_main_nps, f.servo_rate_limit_thrust_tail_nps, f.servo_rate_limit_tilt_radps,
+              f.servo_rate_limit_tilt_radps);
+}
+
+/// The (a, b) command the flapping follows: the servo output with servo_dynamics, else the command itself.
+Vec2 FlapCommand(const Vec4& servo_output) { return Vec2(servo_output[kServoTiltLon], servo_output[kServoTiltLat]); }
+
+}  // namespace
+
+std::optional<std::string> ValidateFidelityParameters(const PlantFidelityParameters& f) {
+  struct Scalar {
+    const char* name;
+    double value;
+    bool strictly_positive;
+  };
+  const Scalar scalars[] = {
+      {"fidelity.flapping_time_constant_s", f.flapping_time_constant_s, true},
+      {"fidelity.servo_natural_frequency_radps", f.servo_natural_frequency_radps, true},
+      {"fidelity.servo_damping_ratio", f.servo_damping_ratio, true},
+      {"fidelity.servo_rate_limit_thrust_main_nps", f.servo_rate_limit_thrust_main_nps, true},
+      {"fidelity.servo_rate_limit_thrust_tail_nps", f.servo_rate_limit_thrust_tail_nps, true},
+      {"fidelity.servo_rate_limit_tilt_radps", f.servo_rate_limit_tilt_radps, true},
+      {"fidelity.drag_area_m2.x", f.drag_area_m2.x(), false},
+      {"fidelity.drag_area_m2.y", f.drag_area_m2.y(), false},
+      {"fidelity.drag_area_m2.z", f.drag_area_m2.z(), false},
+      {"fidelity.air_density_kgpm3", f.air_density_kgpm3, true},
+  };
+  for (const Scalar& s : scalars) {
+    if (!std::isfinite(s.value)) return Message(s.name, "finite", s.value);
+    if (s.strictly_positive && !(s.value > 0.0)) return Message(s.name, "positive", s.value);
+    if (!s.strictly_positive && s.value < 0.0) return Message(s.name, "non-negative", s.value);
+  }
+  return std::nullopt;
+}
+
 bool PlantState::AllFinite() const {
   return position_ned_m.allFinite() && velocity_ned_mps.allFinite() && euler_rad.allFinite() &&
-         omega_body_radps.allFinite();
+         omega_body_radps.allFinite() && flap_rad.allFinite() && servo_position.allFinite() &&
+         servo_rate.allFinite();
 }
 
 PlantState operator+(const PlantState& x, const PlantState& y) {
@@ -18,6 +70,9 @@ PlantState operator+(const PlantState& x, const PlantState& y) {
   s.velocity_ned_mps = x.velocity_ned_mps + y.velocity_ned_mps;
   s.euler_rad = x.euler_rad + y.euler_rad;
   s.omega_body_radps = x.omega_body_radps + y.omega_body_radps;
+  s.flap_rad = x.flap_rad + y.flap_rad;
+  s.servo_position = x.servo_position + y.servo_position;
+  s.servo_rate = x.servo_rate + y.servo_rate;
   return s;
 }
 
@@ -27,6 +82,9 @@ PlantState operator*(double k, const PlantState& x) {
   s.velocity_ned_mps = k * x.velocity_ned_mps;
   s.euler_rad = k * x.euler_rad;
   s.omega_body_radps = k * x.omega_body_radps;
+  s.flap_rad = k * x.flap_rad;
+  s.servo_position = k * x.servo_position;
+  s.servo_rate = k * x.servo_rate;
   return s;
 }
 
@@ -76,9 +134,60 @@ TorqueInputMap ComputeTorqueInputMap(const HelicopterParameters& p, double thrus
   return map;
 }
 
+ServoLimits ComputeServoLimits(const HelicopterParameters& p) {
+  ServoLimits limits;
+  limits.lower = Vec4(0.0, -p.thrust_tail_max_n, -p.tilt_max_rad, -p.tilt_max_rad);
+  limits.upper = Vec4(p.thrust_main_max_n, p.thrust_tail_max_n, p.tilt_max_rad, p.tilt_max_rad);
+  return limits;
+}
+
+RotorInputs RealisedRotorInputs(const HelicopterParameters& p, const PlantOptions& o, const PlantState& x,
+                                const RotorInputs& commands) {
+  RotorInputs realised = commands;
+  if (o.servo_dynamics) {
+    const ServoLimits limits = ComputeServoLimits(p);
+    // The stop holds the position inside the limits; the clamp removes an integrator's overshoot past the stop.
+    realised = AsRotorInputs(Clamp(x.servo_position, limits.lower, limits.upper));
+  }
+  if (o.rotor_flapping) {
+    realised.tilt_lon_rad = x.flap_rad[0];
+    realised.tilt_lat_rad = x.flap_rad[1];
+  }
+  return realised;
+}
+
+PlantState InitializeActuatorsAtTrim(const HelicopterParameters& p, const PlantOptions& o, const PlantState& state,
+                                     const RotorInputs& commands) {
+  PlantState x = state;
+  Vec4 servo_output = AsVec4(commands);
+  if (o.servo_dynamics) {
+    const ServoLimits limits = ComputeServoLimits(p);
+    servo_output = Clamp(servo_output, limits.lower, limits.upper);
+    x.servo_position = servo_output;
+    x.servo_rate = Vec4::Zero();
+  }
+  if (o.rotor_flapping) {
+    x.flap_rad = FlapCommand(servo_output);
+    if (o.flapping_rate_coupling) {
+      // Steady state of a' = -q + (a_c - a)/tau_e, b' = -p + (b_c - b)/tau_e.
+      const double tau = o.fidelity.flapping_time_constant_s;
+      x.flap_rad -= tau * Vec2(x.omega_body_radps.y(), x.omega_body_radps.x());
+    }
+  }
+  return x;
+}
+
+Vec3 FuselageDragBody(const PlantFidelityParameters& f, const PlantState& x, const Disturbance& d) {
+  // V is the velocity relative to the kinematic wind; the drag sees only the air velocity that does not carry
+  // the vehicle (Disturbance::wind_air_ned_mps).
+  const Vec3 v_rel_body = RotationBodyToNed(x.euler_rad).transpose() * (x.velocity_ned_mps - d.wind_air_ned_mps);
+  return (-0.5 * f.air_density_kgpm3 * v_rel_body.norm()) * f.drag_area_m2.cwiseProduct(v_rel_body);
+}
+
 PlantState PlantDerivative(const HelicopterParameters& p, const PlantOptions& options, const PlantState& x,
-                           const RotorInputs& u, const Disturbance& d) {
-  PlantState dx;
+                           const RotorInputs& commands, const Disturbance& d) {
+  PlantState dx;  // actuator states of disabled options keep a zero derivative
+  const RotorInputs u = RealisedRotorInputs(p, options, x, commands);
   const Mat3 body_to_ned = RotationBodyToNed(x.euler_rad);
   const Vec3 force_body = BodyForce(p, options.force_model, x.euler_rad, u);
   const Vec3& inertia = p.inertia_diag_kgm2;
@@ -87,9 +196,38 @@ PlantState PlantDerivative(const HelicopterParameters& p, const PlantOptions& op
 
   dx.position_ned_m = x.velocity_ned_mps + d.wind_kinematic_ned_mps;                  // eq (1), notes item 7
   dx.velocity_ned_mps = (body_to_ned * force_body + d.force_ned_n) / p.mass_kg;        // eq (2)
+  if (options.fuselage_drag) {
+    dx.velocity_ned_mps += body_to_ned * FuselageDragBody(options.fidelity, x, d) / p.mass_kg;
+  }
   dx.euler_rad = EulerRateMatrix(x.euler_rad) * x.omega_body_radps;                     // eq (3)
   dx.omega_body_radps =
       (-x.omega_body_radps.cross(angular_momentum) + torque).cwiseQuotient(inertia);   // eq (4)
+
+  const PlantFidelityParameters& f = options.fidelity;
+  Vec4 servo_output = AsVec4(commands);
+  if (options.servo_dynamics) {
+    // Second order y'' = omega_n^2 (c - y) - 2 zeta omega_n y' toward the position-limited command, with the rate
+    // state held at the rate limit (no wind-up) and a hard stop at the position limits.
+    const ServoLimits limits = ComputeServoLimits(p);
+    const Vec4 rate_limit = ServoRateLimits(f);
+    const Vec4 target = Clamp(servo_output, limits.lower, limits.upper);
+    const double wn = f.servo_natural_frequency_radps;
+    for (int i = 0; i < 4; ++i) {
+      const double y = x.servo_position[i], v = x.servo_rate[i];
+      double v_dot = wn * wn * (target[i] - y) - 2.0 * f.servo_damping_ratio * wn * v;
+      if ((v >= rate_limit[i] && v_dot > 0.0) || (v <= -rate_limit[i] && v_dot < 0.0)) v_dot = 0.0;
+      double y_dot = std::clamp(v, -rate_limit[i], rate_limit[i]);
+      if ((y >= limits.upper[i] && y_dot > 0.0) || (y <= limits.lower[i] && y_dot < 0.0)) y_dot = 0.0;
+      dx.servo_position[i] = y_dot;
+      dx.servo_rate[i] = v_dot;
+    }
+    servo_output = Clamp(x.servo_position, limits.lower, limits.upper);
+  }
+  if (options.rotor_flapping) {
+    // First-order tip-path plane (Gavrilets): tau_e a' = a_c - a, tau_e b' = b_c - b (+ body-rate lag terms).
+    dx.flap_rad = (FlapCommand(servo_output) - x.flap_rad) / f.flapping_time_constant_s;
+    if (options.flapping_rate_coupling) dx.flap_rad -= Vec2(x.omega_body_radps.y(), x.omega_body_radps.x());
+  }
   return dx;
 }
 
