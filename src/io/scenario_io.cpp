@@ -10,6 +10,9 @@ namespace {
 
 namespace fs = std::filesystem;
 
+const std::vector<std::pair<std::string, WindEntry>> kWindEntries = {{"kinematic", WindEntry::kKinematic},
+                                                                      {"drag", WindEntry::kDrag}};
+
 // A section that names a file: the file is the base, the section's other keys overlay it.
 YAML::Node ResolveFileSection(const YAML::Node& section, const fs::path& base_dir, const std::string& name,
                               std::string* file_used) {
@@ -196,6 +199,22 @@ Scenario LoadScenario(const std::string& path, const ScenarioLoadOptions& option
     pr.ReadEnum<std::string>("fidelity", &fidelity, {{"paper", "paper"}, {"full", "full"}});
     sc.simulation.plant.force_model = fidelity == "full" ? ForceModel::kFull : ForceModel::kPaper;
     pr.Read("step_s", &sc.simulation.plant_step_s);
+    PlantOptions& options = sc.simulation.plant;
+    pr.Read("rotor_flapping", &options.rotor_flapping);
+    pr.Read("flapping_rate_coupling", &options.flapping_rate_coupling);
+    pr.Read("servo_dynamics", &options.servo_dynamics);
+    pr.Read("fuselage_drag", &options.fuselage_drag);
+    ConfigReader dr = pr.Child("dynamics");
+    PlantFidelityParameters& f = options.fidelity;
+    dr.Read("flapping_time_constant_s", &f.flapping_time_constant_s);
+    dr.Read("servo_natural_frequency_radps", &f.servo_natural_frequency_radps);
+    dr.Read("servo_damping_ratio", &f.servo_damping_ratio);
+    dr.Read("servo_rate_limit_thrust_main_nps", &f.servo_rate_limit_thrust_main_nps);
+    dr.Read("servo_rate_limit_thrust_tail_nps", &f.servo_rate_limit_thrust_tail_nps);
+    dr.Read("servo_rate_limit_tilt_radps", &f.servo_rate_limit_tilt_radps);
+    dr.Read("drag_area_m2", &f.drag_area_m2);
+    dr.Read("air_density_kgpm3", &f.air_density_kgpm3);
+    dr.Finish();
     pr.Finish();
   }
   ReadState(r.Child("initial_state"), &sc.simulation.initial_state);
@@ -206,7 +225,26 @@ Scenario LoadScenario(const std::string& path, const ScenarioLoadOptions& option
     gr.Read("enabled", &sc.simulation.gust.enabled);
     gr.Read("velocity_ned_mps", &sc.simulation.gust.velocity_ned_mps);
     gr.Read("onset_s", &sc.simulation.gust.onset_s);
+    gr.ReadEnum("entry", &sc.simulation.gust.entry, kWindEntries);
     gr.Finish();
+    ConfigReader tr = wr.Child("turbulence");
+    TurbulenceSettings& turbulence = sc.simulation.turbulence;
+    std::string severity = "none";
+    tr.ReadEnum<std::string>("severity", &severity,
+                             {{"none", "none"}, {"light", "light"}, {"moderate", "moderate"}, {"severe", "severe"}});
+    turbulence.enabled = severity != "none";
+    turbulence.dryden.severity = severity == "severe"     ? TurbulenceSeverity::kSevere
+                                 : severity == "moderate" ? TurbulenceSeverity::kModerate
+                                                          : TurbulenceSeverity::kLight;
+    tr.ReadEnum("entry", &turbulence.entry, kWindEntries);
+    int seed = static_cast<int>(turbulence.dryden.seed);
+    tr.Read("seed", &seed);
+    if (seed < 0) throw ConfigError(tr.Path("seed") + " must be non-negative");
+    turbulence.dryden.seed = static_cast<std::uint64_t>(seed);
+    tr.Read("sample_time_s", &turbulence.dryden.sample_time_s);
+    tr.Read("min_airspeed_mps", &turbulence.dryden.min_airspeed_mps);
+    tr.Read("mean_wind_azimuth_rad", &turbulence.dryden.mean_wind_azimuth_rad);
+    tr.Finish();
     wr.Finish();
   }
   {

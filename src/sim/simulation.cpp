@@ -4,6 +4,7 @@
 #include <cmath>
 
 #include "helitrack/math/rk4.hpp"
+#include "helitrack/model/trim.hpp"
 
 namespace helitrack {
 namespace {
@@ -29,13 +30,25 @@ std::optional<std::string> ValidateSimulationSettings(const SimulationSettings& 
     return "initial_state.euler_rad: pitch must be within (-pi/2, pi/2)";
   if (!s.gust.velocity_ned_mps.allFinite() || !std::isfinite(s.gust.onset_s)) return "wind.gust must be finite";
   if (!s.external_force_ned_n.allFinite()) return "disturbance.force_ned_n must be finite";
+  if (const auto error = ValidateFidelityParameters(s.plant.fidelity)) return "plant.dynamics." + *error;
+  if (s.turbulence.enabled) {
+    if (const auto error = ValidateDrydenTurbulenceOptions(s.turbulence.dryden)) return "wind.turbulence." + *error;
+    if (StepsPerSample(s.turbulence.dryden.sample_time_s, s.plant_step_s) == 0)
+      return "wind.turbulence.sample_time_s must be an integer multiple of plant.step_s";
+  }
+  const bool drag_wind = (s.gust.enabled && s.gust.entry == WindEntry::kDrag) ||
+                         (s.turbulence.enabled && s.turbulence.entry == WindEntry::kDrag);
+  if (drag_wind && !s.plant.fuselage_drag)
+    return "wind entering through drag needs plant.fuselage_drag: true (otherwise it has no effect)";
   return std::nullopt;
 }
 
 Disturbance WindAt(const SimulationSettings& s, double time_s) {
   Disturbance d;
   d.force_ned_n = s.external_force_ned_n;
-  if (s.gust.enabled && time_s >= s.gust.onset_s) d.wind_kinematic_ned_mps = s.gust.velocity_ned_mps;
+  if (s.gust.enabled && time_s >= s.gust.onset_s) {
+    (s.gust.entry == WindEntry::kKinematic ? d.wind_kinematic_ned_mps : d.wind_air_ned_mps) = s.gust.velocity_ned_mps;
+  }
   return d;
 }
 
@@ -62,16 +75,31 @@ SimulationResult Simulate(const HelicopterParameters& params, const SimulationSe
   result.controller_step_us.reserve(static_cast<std::size_t>(samples));
 
   controller.Reset();
-  PlantState state = s.initial_state;
+  // Actuator states (servos, flapping) start at the hover trim's inputs, in equilibrium.
+  PlantState state =
+      InitializeActuatorsAtTrim(params, s.plant, s.initial_state, SolveHoverTrim(params, s.plant.force_model).inputs);
+  DrydenTurbulence turbulence(s.turbulence.dryden);
+  Vec3 turbulence_ned = Vec3::Zero();
+  long next_turbulence_step = 0;  // turbulence is sampled on the plant-step grid at its own period
+  const long plant_steps_per_turbulence =
+      std::max(1L, std::lround(s.turbulence.dryden.sample_time_s / h));
+  long plant_step_index = 0;
+  const auto disturbance_at = [&](double time_s) {
+    Disturbance d = WindAt(s, time_s);
+    if (s.turbulence.enabled) {
+      (s.turbulence.entry == WindEntry::kKinematic ? d.wind_kinematic_ned_mps : d.wind_air_ned_mps) += turbulence_ned;
+    }
+    return d;
+  };
   for (long k = 0; k < samples; ++k) {
     const double t = static_cast<double>(k) * period;
-    const Disturbance wind = WindAt(s, t);
+    const Disturbance wind = disturbance_at(t);
     SimulationSample sample;
     sample.time_s = t;
     sample.state = state;
     sample.ground_velocity_ned_mps = GroundVelocity(state, wind);
     sample.reference = trajectory.Sample(t);
-    sample.wind_ned_mps = wind.wind_kinematic_ned_mps;
+    sample.wind_ned_mps = wind.wind_kinematic_ned_mps + wind.wind_air_ned_mps;
 
     const Measurement measurement = MeasureState(state, wind, t);
     const auto step_start = Clock::now();
@@ -96,8 +124,14 @@ SimulationResult Simulate(const HelicopterParameters& params, const SimulationSe
     const RotorInputs held = sample.output.inputs;  // zero-order hold over the controller period
     for (long i = 0; i < steps_per_sample; ++i) {
       const double ti = t + static_cast<double>(i) * h;
+      if (s.turbulence.enabled && plant_step_index == next_turbulence_step) {
+        const Vec3 air_velocity = state.velocity_ned_mps - disturbance_at(ti).wind_air_ned_mps;
+        turbulence_ned = turbulence.Step(-state.position_ned_m.z(), air_velocity.norm());
+        next_turbulence_step += plant_steps_per_turbulence;
+      }
+      ++plant_step_index;
       // The wind is held over each plant step, so a gust switched on at a step boundary is not smeared by RK4.
-      const Disturbance wind_i = WindAt(s, ti);
+      const Disturbance wind_i = disturbance_at(ti);
       const auto f = [&](double, const PlantState& x) { return PlantDerivative(params, s.plant, x, held, wind_i); };
       state = Rk4Step(f, ti, state, h);
     }

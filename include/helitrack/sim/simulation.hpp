@@ -8,15 +8,29 @@
 #include "helitrack/control/controller.hpp"
 #include "helitrack/control/reference.hpp"
 #include "helitrack/model/helicopter.hpp"
+#include "helitrack/sim/turbulence.hpp"
 
 namespace helitrack {
 
-/// The paper's persistent gust: a constant wind velocity switched on at a time (notes item 7: it enters the
-/// position kinematics, Pdot = V + V_wind).
+/// How a wind velocity acts on the vehicle (docs/plant-fidelity.md).
+enum class WindEntry {
+  kKinematic,  ///< added to the position kinematics, Pdot = V + V_wind (the paper's gust, notes item 7)
+  kDrag,       ///< air-mass velocity seen by the fuselage drag only (needs plant.fuselage_drag)
+};
+
+/// The paper's persistent gust: a constant wind velocity switched on at a time.
 struct GustSettings {
   bool enabled = true;
   Vec3 velocity_ned_mps = Vec3(1.0, 1.0, 0.5);
   double onset_s = 15.0;
+  WindEntry entry = WindEntry::kKinematic;
+};
+
+/// Dryden turbulence (MIL-F-8785C, low altitude) on top of the gust; altitude is -z above the NED origin.
+struct TurbulenceSettings {
+  bool enabled = false;
+  DrydenTurbulenceOptions dryden;
+  WindEntry entry = WindEntry::kDrag;
 };
 
 struct SimulationSettings {
@@ -25,6 +39,7 @@ struct SimulationSettings {
   PlantOptions plant;
   PlantState initial_state;
   GustSettings gust;
+  TurbulenceSettings turbulence;
   /// A constant external force on the airframe, from t = 0 (e.g. an unmodelled side force) [N].
   Vec3 external_force_ned_n = Vec3::Zero();
   /// A run fails (diverged) when the position error exceeds this, or a state is non-finite [m].
@@ -34,7 +49,7 @@ struct SimulationSettings {
 /// Returns a one-line message naming the first inconsistent setting, or nothing.
 std::optional<std::string> ValidateSimulationSettings(const SimulationSettings& settings, double controller_period_s);
 
-/// Disturbance at time t: the kinematic gust and the constant external force.
+/// Disturbance at time t without turbulence: the gust and the constant external force.
 Disturbance WindAt(const SimulationSettings& settings, double time_s);
 
 /// Measures the plant: perfect full-state feedback with ground velocity. The seam for sensor noise and estimators.
@@ -47,7 +62,7 @@ struct SimulationSample {
   Vec3 ground_velocity_ned_mps = Vec3::Zero();
   ReferenceSample reference;
   ControllerOutput output;
-  Vec3 wind_ned_mps = Vec3::Zero();
+  Vec3 wind_ned_mps = Vec3::Zero();  ///< total wind velocity (kinematic + through drag)
 };
 
 struct SimulationResult {
