@@ -5,10 +5,18 @@
 
 namespace helitrack {
 
-Mat3 RotationBodyToNed(const Vec3& euler_rad) {
-  const double sphi = std::sin(euler_rad.x()), cphi = std::cos(euler_rad.x());
-  const double sth = std::sin(euler_rad.y()), cth = std::cos(euler_rad.y());
-  const double spsi = std::sin(euler_rad.z()), cpsi = std::cos(euler_rad.z());
+EulerTrig::EulerTrig(const Vec3& e)
+    : sphi(std::sin(e.x())),
+      cphi(std::cos(e.x())),
+      sth(std::sin(e.y())),
+      cth(std::cos(e.y())),
+      spsi(std::sin(e.z())),
+      cpsi(std::cos(e.z())) {}
+
+Mat3 RotationBodyToNed(const Vec3& euler_rad) { return RotationBodyToNed(EulerTrig(euler_rad)); }
+
+Mat3 RotationBodyToNed(const EulerTrig& t) {
+  const double sphi = t.sphi, cphi = t.cphi, sth = t.sth, cth = t.cth, spsi = t.spsi, cpsi = t.cpsi;
   Mat3 r;
   r << cth * cpsi, sphi * sth * cpsi - cphi * spsi, cphi * sth * cpsi + sphi * spsi,  //
       cth * spsi, sphi * sth * spsi + cphi * cpsi, cphi * sth * spsi - sphi * cpsi,    //
@@ -21,9 +29,10 @@ Vec3 EulerFromRotation(const Mat3& r) {
   return Vec3(std::atan2(r(2, 1), r(2, 2)), std::asin(sth), std::atan2(r(1, 0), r(0, 0)));
 }
 
-Mat3 EulerRateMatrix(const Vec3& euler_rad) {
-  const double sphi = std::sin(euler_rad.x()), cphi = std::cos(euler_rad.x());
-  const double cth = std::cos(euler_rad.y()), tth = std::tan(euler_rad.y());
+Mat3 EulerRateMatrix(const Vec3& euler_rad) { return EulerRateMatrix(EulerTrig(euler_rad)); }
+
+Mat3 EulerRateMatrix(const EulerTrig& t) {
+  const double sphi = t.sphi, cphi = t.cphi, cth = t.cth, tth = t.sth / t.cth;
   Mat3 h;
   h << 1.0, sphi * tth, cphi * tth,  //
       0.0, cphi, -sphi,              //

@@ -93,31 +93,48 @@ double MainRotorReactionTorque(const HelicopterParameters& p, double thrust_main
   return p.rotor_torque_coeff_m_per_sqrt_n * t * std::sqrt(t) + p.rotor_torque_offset_nm;
 }
 
-Vec3 MainRotorThrustBody(const RotorInputs& u) {
-  const double sa = std::sin(u.tilt_lon_rad), ca = std::cos(u.tilt_lon_rad);
-  const double sb = std::sin(u.tilt_lat_rad), cb = std::cos(u.tilt_lat_rad);
-  return u.thrust_main_n * Vec3(-sa * cb, ca * sb, -ca * cb);  // eq (7)
+namespace {
+
+// Sines and cosines of the rotor tilts, computed once per evaluation and shared by force and torque.
+struct TiltTrig {
+  double sa, ca, sb, cb;
+  explicit TiltTrig(const RotorInputs& u)
+      : sa(std::sin(u.tilt_lon_rad)), ca(std::cos(u.tilt_lon_rad)), sb(std::sin(u.tilt_lat_rad)),
+        cb(std::cos(u.tilt_lat_rad)) {}
+};
+
+Vec3 MainRotorThrustBody(double thrust_main_n, const TiltTrig& t) {
+  return thrust_main_n * Vec3(-t.sa * t.cb, t.ca * t.sb, -t.ca * t.cb);  // eq (7)
 }
+
+// Rotor force in the body frame, without gravity: eq (10) or eqs (7)-(9).
+Vec3 RotorForceBody(ForceModel model, const RotorInputs& u, const TiltTrig& t) {
+  if (model == ForceModel::kPaper) return Vec3(0.0, 0.0, -u.thrust_main_n);
+  return MainRotorThrustBody(u.thrust_main_n, t) + Vec3(0.0, -u.thrust_tail_n, 0.0);
+}
+
+Vec3 BodyTorque(const HelicopterParameters& p, const RotorInputs& u, const TiltTrig& t) {
+  const double q_m = MainRotorReactionTorque(p, u.thrust_main_n);
+  const double c_m = p.hub_stiffness_nm_per_rad;
+  // eq (12): hub moment tau_M = (R_M, M_M, N_M).
+  const Vec3 hub(c_m * u.tilt_lat_rad - q_m * t.sa * t.cb, c_m * u.tilt_lon_rad + q_m * t.sb * t.ca,
+                 -q_m * t.ca * t.cb);
+  // eq (11): tau = tau_M + h_M x T_M + h_T x T_T.
+  const Vec3 tail_thrust(0.0, -u.thrust_tail_n, 0.0);  // eq (8)
+  return hub + p.main_rotor_hub_m.cross(MainRotorThrustBody(u.thrust_main_n, t)) +
+         p.tail_rotor_hub_m.cross(tail_thrust);
+}
+
+}  // namespace
+
+Vec3 MainRotorThrustBody(const RotorInputs& u) { return MainRotorThrustBody(u.thrust_main_n, TiltTrig(u)); }
 
 Vec3 BodyForce(const HelicopterParameters& p, ForceModel model, const Vec3& euler_rad, const RotorInputs& u) {
   const Vec3 gravity_body = RotationBodyToNed(euler_rad).transpose() * Vec3(0.0, 0.0, p.WeightN());
-  if (model == ForceModel::kPaper) {
-    return Vec3(0.0, 0.0, -u.thrust_main_n) + gravity_body;  // eq (10)
-  }
-  return MainRotorThrustBody(u) + Vec3(0.0, -u.thrust_tail_n, 0.0) + gravity_body;  // eqs (8)-(9)
+  return RotorForceBody(model, u, TiltTrig(u)) + gravity_body;  // eq (10), or eqs (8)-(9) for kFull
 }
 
-Vec3 BodyTorque(const HelicopterParameters& p, const RotorInputs& u) {
-  const double q_m = MainRotorReactionTorque(p, u.thrust_main_n);
-  const double sa = std::sin(u.tilt_lon_rad), ca = std::cos(u.tilt_lon_rad);
-  const double sb = std::sin(u.tilt_lat_rad), cb = std::cos(u.tilt_lat_rad);
-  const double c_m = p.hub_stiffness_nm_per_rad;
-  // eq (12): hub moment tau_M = (R_M, M_M, N_M).
-  const Vec3 hub(c_m * u.tilt_lat_rad - q_m * sa * cb, c_m * u.tilt_lon_rad + q_m * sb * ca, -q_m * ca * cb);
-  // eq (11): tau = tau_M + h_M x T_M + h_T x T_T.
-  const Vec3 tail_thrust(0.0, -u.thrust_tail_n, 0.0);  // eq (8)
-  return hub + p.main_rotor_hub_m.cross(MainRotorThrustBody(u)) + p.tail_rotor_hub_m.cross(tail_thrust);
-}
+Vec3 BodyTorque(const HelicopterParameters& p, const RotorInputs& u) { return BodyTorque(p, u, TiltTrig(u)); }
 
 TorqueInputMap ComputeTorqueInputMap(const HelicopterParameters& p, double thrust_main_n) {
   const double t = thrust_main_n;
@@ -188,18 +205,22 @@ PlantState PlantDerivative(const HelicopterParameters& p, const PlantOptions& op
                            const RotorInputs& commands, const Disturbance& d) {
   PlantState dx;  // actuator states of disabled options keep a zero derivative
   const RotorInputs u = RealisedRotorInputs(p, options, x, commands);
-  const Mat3 body_to_ned = RotationBodyToNed(x.euler_rad);
-  const Vec3 force_body = BodyForce(p, options.force_model, x.euler_rad, u);
+  // Each sine and cosine once: this runs four times per RK4 step.
+  const EulerTrig euler(x.euler_rad);
+  const TiltTrig tilt(u);
+  const Mat3 body_to_ned = RotationBodyToNed(euler);
   const Vec3& inertia = p.inertia_diag_kgm2;
   const Vec3 angular_momentum = inertia.cwiseProduct(x.omega_body_radps);
-  const Vec3 torque = BodyTorque(p, u) + d.torque_body_nm;
+  const Vec3 torque = BodyTorque(p, u, tilt) + d.torque_body_nm;
 
-  dx.position_ned_m = x.velocity_ned_mps + d.wind_kinematic_ned_mps;                  // eq (1), notes item 7
-  dx.velocity_ned_mps = (body_to_ned * force_body + d.force_ned_n) / p.mass_kg;        // eq (2)
+  dx.position_ned_m = x.velocity_ned_mps + d.wind_kinematic_ned_mps;  // eq (1), notes item 7
+  // eq (2) with f^b of (9)/(10): R (rotor force) + R R' m g e3 = R (rotor force) + m g e3.
+  dx.velocity_ned_mps = (body_to_ned * RotorForceBody(options.force_model, u, tilt) + d.force_ned_n) / p.mass_kg;
+  dx.velocity_ned_mps.z() += p.gravity_mps2;
   if (options.fuselage_drag) {
     dx.velocity_ned_mps += body_to_ned * FuselageDragBody(options.fidelity, x, d) / p.mass_kg;
   }
-  dx.euler_rad = EulerRateMatrix(x.euler_rad) * x.omega_body_radps;                     // eq (3)
+  dx.euler_rad = EulerRateMatrix(euler) * x.omega_body_radps;  // eq (3)
   dx.omega_body_radps =
       (-x.omega_body_radps.cross(angular_momentum) + torque).cwiseQuotient(inertia);   // eq (4)
 

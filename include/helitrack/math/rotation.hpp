@@ -4,6 +4,17 @@
 
 namespace helitrack {
 
+/// Sines and cosines of the Euler angles, computed once and shared by R(eta) and H(eta) on hot paths.
+struct EulerTrig {
+  double sphi, cphi, sth, cth, spsi, cpsi;
+  explicit EulerTrig(const Vec3& euler_rad);
+};
+
+/// Eq (5) from precomputed sines and cosines.
+Mat3 RotationBodyToNed(const EulerTrig& trig);
+/// Eq (6) from precomputed sines and cosines.
+Mat3 EulerRateMatrix(const EulerTrig& trig);
+
 /// Eq (5): rotation from the body frame (x forward, y right, z down) to the NED frame.
 Mat3 RotationBodyToNed(const Vec3& euler_rad);
 
