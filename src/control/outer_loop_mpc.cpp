@@ -1,0 +1,271 @@
+#include "helitrack/control/outer_loop_mpc.hpp"
+
+#include <algorithm>
+#include <cmath>
+#include <stdexcept>
+
+namespace helitrack {
+
+std::optional<std::string> ValidateOuterLoopMpcSettings(const OuterLoopMpcSettings& s) {
+  if (!(std::isfinite(s.sample_time_s) && s.sample_time_s > 0.0)) {
+    return "sample_time_s must be finite and > 0, got " + std::to_string(s.sample_time_s);
+  }
+  if (const auto e = ValidatePredictionModelSpec(HeightPredictionSpec(s))) return "height: " + *e;
+  if (const auto e = ValidatePredictionModelSpec(HorizontalPredictionSpec(s))) return "horizontal: " + *e;
+  if (!(s.tilt_max_rad > 0.0 && s.tilt_max_rad < 0.5 * kPi)) {
+    return "tilt_max_rad must be in (0, pi/2), got " + std::to_string(s.tilt_max_rad);
+  }
+  if (!(std::isfinite(s.thrust_min_n) && s.thrust_min_n >= 0.0)) {
+    return "thrust_min_n must be finite and >= 0, got " + std::to_string(s.thrust_min_n);
+  }
+  if (!(std::isfinite(s.thrust_max_n) && s.thrust_max_n > s.thrust_min_n)) {
+    return "thrust_max_n must be finite and > thrust_min_n, got " + std::to_string(s.thrust_max_n);
+  }
+  return std::nullopt;
+}
+
+ReferenceInputs ComputeReferenceInputs(const HelicopterParameters& params, const Vec3& acceleration_ned_mps2) noexcept {
+  // m a_r = -T_Mr R(eta_r) e3 + m g e3  =>  T_Mr R(eta_r) e3 = m (g e3 - a_r).
+  const Vec3 thrust_vector = params.mass_kg * (Vec3(0.0, 0.0, params.gravity_mps2) - acceleration_ned_mps2);
+  ReferenceInputs out;
+  out.thrust_n = thrust_vector.norm();
+  if (!(out.thrust_n > 1e-12 * params.WeightN())) {  // free fall: no direction; keep level (also catches NaN)
+    out.thrust_n = std::isfinite(out.thrust_n) ? 0.0 : out.thrust_n;
+    return out;
+  }
+  out.force_direction = thrust_vector.head<2>() / out.thrust_n;
+  out.vertical_direction = thrust_vector.z() / out.thrust_n;
+  return out;
+}
+
+Eigen::Matrix2d HeightErrorStateMatrix(double dt) {
+  Eigen::Matrix2d a;
+  a << 1.0, dt, 0.0, 1.0;  // eq (20)
+  return a;
+}
+
+Eigen::Vector2d HeightErrorInputMatrix(double dt, double mass_kg, double cos_theta_cos_phi) {
+  return Eigen::Vector2d(0.0, -dt * cos_theta_cos_phi / mass_kg);  // eq (21), zddot = g - c_theta c_phi T_M / m
+}
+
+Eigen::Matrix4d HorizontalErrorStateMatrix(double dt) {
+  Eigen::Matrix4d a = Eigen::Matrix4d::Identity();
+  a(0, 1) = dt;  // eq (22)
+  a(2, 3) = dt;
+  return a;
+}
+
+Eigen::Matrix<double, 4, 2> HorizontalErrorInputMatrix(double dt, double mass_kg, double thrust_n) {
+  Eigen::Matrix<double, 4, 2> b = Eigen::Matrix<double, 4, 2>::Zero();
+  b(1, 0) = -dt * thrust_n / mass_kg;  // eq (23), xddot = -F_x T_M / m
+  b(3, 1) = -dt * thrust_n / mass_kg;  //           yddot = -F_y T_M / m
+  return b;
+}
+
+PredictionModelSpec HeightPredictionSpec(const OuterLoopMpcSettings& s) {
+  PredictionModelSpec spec;
+  spec.state_matrix = HeightErrorStateMatrix(s.sample_time_s);
+  spec.num_inputs = 1;
+  spec.cost_horizon = s.height.cost_horizon;
+  spec.control_horizon = s.height.control_horizon;
+  spec.beyond_control_horizon = s.beyond_control_horizon;
+  spec.state_weight = s.height.state_weight;
+  spec.input_weight = s.height.input_weight;
+  return spec;
+}
+
+PredictionModelSpec HorizontalPredictionSpec(const OuterLoopMpcSettings& s) {
+  PredictionModelSpec spec;
+  spec.state_matrix = HorizontalErrorStateMatrix(s.sample_time_s);
+  spec.num_inputs = 2;
+  spec.cost_horizon = s.horizontal.cost_horizon;
+  spec.control_horizon = s.horizontal.control_horizon;
+  spec.beyond_control_horizon = s.beyond_control_horizon;
+  spec.state_weight = s.horizontal.state_weight;
+  spec.input_weight = s.horizontal.input_weight;
+  return spec;
+}
+
+namespace {
+Vec2 LimitTiltSine(const Vec2& force_direction, double limit, bool* saturated) noexcept {
+  const double norm = force_direction.norm();
+  const bool over = norm > limit;
+  if (saturated != nullptr) *saturated = over;
+  return over ? Vec2(force_direction * (limit / norm)) : force_direction;
+}
+}  // namespace
+
+Vec2 LimitTilt(const Vec2& force_direction, double tilt_max_rad, bool* saturated) noexcept {
+  // |(F_x, F_y)| is the horizontal part of the unit body z axis: the sine of the tilt.
+  return LimitTiltSine(force_direction, std::sin(tilt_max_rad), saturated);
+}
+
+Vec2 DesiredRollPitch(const Vec2& f, double yaw_rad) noexcept {
+  const double s_psi = std::sin(yaw_rad), c_psi = std::cos(yaw_rad);
+  // Eq (16) rotated by -psi_d (notes item 2): s_phi = s_psi F_x - c_psi F_y, s_theta c_phi = c_psi F_x + s_psi F_y,
+  // and the unit body z axis gives c_theta c_phi = sqrt(1 - |F|^2). atan2 avoids dividing by c_phi.
+  const double sin_phi = std::clamp(s_psi * f.x() - c_psi * f.y(), -1.0, 1.0);
+  const double sin_theta_cos_phi = c_psi * f.x() + s_psi * f.y();
+  const double cos_theta_cos_phi = std::sqrt(std::max(0.0, 1.0 - f.squaredNorm()));
+  return Vec2(std::asin(sin_phi), std::atan2(sin_theta_cos_phi, cos_theta_cos_phi));
+}
+
+struct OuterLoopMpc::Impl {
+  Impl(const HelicopterParameters& params, const OuterLoopMpcSettings& s)
+      : height(HeightPredictionSpec(s)),
+        horizontal(HorizontalPredictionSpec(s)),
+        height_fast(
+            UnitGainModel(HeightPredictionSpec(s), HeightErrorInputMatrix(s.sample_time_s, params.mass_kg, 1.0))),
+        x_fast(UnitGainModel(ChannelSpec(s, 0), HeightErrorInputMatrix(s.sample_time_s, params.mass_kg, 1.0))),
+        y_fast(UnitGainModel(ChannelSpec(s, 2), HeightErrorInputMatrix(s.sample_time_s, params.mass_kg, 1.0))),
+        height_moves(height.num_moves()),
+        horizontal_moves(horizontal.num_moves()),
+        equal_channels(s.horizontal.state_weight.head<2>() == s.horizontal.state_weight.tail<2>()),
+        sin_tilt_max(std::sin(s.tilt_max_rad)) {}
+
+  // One horizontal channel, (x, u) or (y, v): with Q diagonal and R = r I the 4-state problem of eqs (22)-(23)
+  // separates into two double integrators with input gain -Delta t T_M / m, the same form as the height subsystem.
+  static PredictionModelSpec ChannelSpec(const OuterLoopMpcSettings& s, int first_state) {
+    PredictionModelSpec spec = HorizontalPredictionSpec(s);
+    spec.state_matrix = HeightErrorStateMatrix(s.sample_time_s);
+    spec.num_inputs = 1;
+    spec.state_weight = s.horizontal.state_weight.segment<2>(first_state);
+    return spec;
+  }
+
+  // B0 = (0, -Delta t / m): the input gain at unit scale (s = c_theta c_phi for height, s = T_M for x and y).
+  static ScaledGainMpc UnitGainModel(const PredictionModelSpec& spec, const Eigen::Vector2d& unit_gain) {
+    PredictionModel model(spec);
+    model.SetConstantInputGain(unit_gain);
+    model.Update();
+    return ScaledGainMpc(model);
+  }
+
+  PredictionModel height, horizontal;         // textbook path: H, S rebuilt every sample
+  ScaledGainMpc height_fast, x_fast, y_fast;  // fast path, built once
+  Eigen::VectorXd height_moves, horizontal_moves;
+  bool equal_channels;  // same x and y weights: one factorisation serves both channels
+  double sin_tilt_max;
+};
+
+namespace {
+const HelicopterParameters& ValidatedParameters(const HelicopterParameters& p) {
+  if (const auto e = ValidateParameters(p)) throw std::invalid_argument("OuterLoopMpc parameters: " + *e);
+  return p;
+}
+const OuterLoopMpcSettings& ValidatedSettings(const OuterLoopMpcSettings& s) {
+  if (const auto e = ValidateOuterLoopMpcSettings(s)) throw std::invalid_argument("OuterLoopMpc settings: " + *e);
+  return s;
+}
+
+bool AllFinite(const TranslationalMeasurement& m, const ReferenceSample& r) {
+  return m.position_ned_m.allFinite() && m.velocity_ned_mps.allFinite() && m.euler_rad.allFinite() &&
+         r.position_ned_m.allFinite() && r.velocity_ned_mps.allFinite() && r.acceleration_ned_mps2.allFinite() &&
+         r.jerk_ned_mps3.allFinite() && std::isfinite(r.yaw_rad) && std::isfinite(r.yaw_rate_radps);
+}
+
+bool AllFinite(const OuterLoopCommand& c) {
+  return std::isfinite(c.thrust_main_n) && c.euler_desired_rad.allFinite() && std::isfinite(c.yaw_rate_desired_radps) &&
+         c.force_direction.allFinite() && std::isfinite(c.thrust_reference_n) &&
+         c.force_direction_reference.allFinite();
+}
+
+void WriteSafeOutput(const HelicopterParameters& p, const ReferenceSample& reference, OuterLoopCommand* c) {
+  *c = OuterLoopCommand{};
+  c->thrust_main_n = p.WeightN();
+  c->thrust_reference_n = p.WeightN();
+  c->euler_desired_rad = Vec3(0.0, 0.0, std::isfinite(reference.yaw_rad) ? reference.yaw_rad : 0.0);
+  c->status = ControlStatus::kInvalidInput;
+}
+}  // namespace
+
+OuterLoopMpc::OuterLoopMpc(const HelicopterParameters& params, const OuterLoopMpcSettings& settings)
+    : params_(ValidatedParameters(params)),
+      settings_(ValidatedSettings(settings)),
+      impl_(std::make_unique<Impl>(params_, settings_)) {}
+
+OuterLoopMpc::~OuterLoopMpc() = default;
+OuterLoopMpc::OuterLoopMpc(OuterLoopMpc&&) noexcept = default;
+OuterLoopMpc& OuterLoopMpc::operator=(OuterLoopMpc&&) noexcept = default;
+
+void OuterLoopMpc::Reset() noexcept {}
+
+ControlStatus OuterLoopMpc::Update(const TranslationalMeasurement& measurement, const ReferenceSample& reference,
+                                   OuterLoopCommand* command) noexcept {
+  if (command == nullptr) return ControlStatus::kInvalidInput;
+  if (!impl_ || !AllFinite(measurement, reference)) {  // a moved-from controller has no storage
+    WriteSafeOutput(params_, reference, command);
+    return command->status;
+  }
+  Impl& w = *impl_;
+  const OuterLoopMpcSettings& s = settings_;
+  const double dt = s.sample_time_s, mass = params_.mass_kg;
+  const ReferenceInputs ff = ComputeReferenceInputs(params_, reference.acceleration_ned_mps2);
+
+  // Error states xi~ = xi - xi_r of eq (18): height (z, w), horizontal (x, u, y, v).
+  const Vec3 dp = measurement.position_ned_m - reference.position_ned_m;
+  const Vec3 dv = measurement.velocity_ned_mps - reference.velocity_ned_mps;
+  const Eigen::Vector2d xi_z(dp.z(), dv.z());
+  const Eigen::Vector4d xi_xy(dp.x(), dv.x(), dp.y(), dv.y());
+  const double cos_theta_cos_phi = std::cos(measurement.euler_rad.x()) * std::cos(measurement.euler_rad.y());
+
+  // The reference errors of eq (24) (xi_r-hat, F_r-hat) are differences of reference errors, identically zero for
+  // the error model, so eqs (26) and (28) reduce to U* = -S^-1 H'Q P xi~(k).
+  double thrust_deviation = 0.0;
+  Vec2 force_deviation = Vec2::Zero();
+  double thrust = 0.0;
+  const auto clip_thrust = [&](double t) { return std::clamp(t, s.thrust_min_n, s.thrust_max_n); };
+
+  if (s.input_gain_source == InputGainSource::kReference) {
+    for (int i = 0; i < std::max(w.height.cost_horizon(), w.horizontal.cost_horizon()); ++i) {
+      const Vec3 accel = reference.acceleration_ned_mps2 + (i * dt) * reference.jerk_ned_mps3;
+      const ReferenceInputs ff_i = ComputeReferenceInputs(params_, accel);
+      if (i < w.height.cost_horizon())
+        w.height.SetInputGain(i, HeightErrorInputMatrix(dt, mass, ff_i.vertical_direction));
+      if (i < w.horizontal.cost_horizon())
+        w.horizontal.SetInputGain(i, HorizontalErrorInputMatrix(dt, mass, ff_i.thrust_n));
+    }
+    w.height.Update();
+    w.height.Solve(xi_z, w.height_moves);
+    thrust_deviation = w.height_moves(0);
+    thrust = clip_thrust(ff.thrust_n + thrust_deviation);  // eq (27)
+    w.horizontal.Update();
+    w.horizontal.Solve(xi_xy, w.horizontal_moves);
+    force_deviation = w.horizontal_moves.head<2>();
+  } else if (s.solver == OuterLoopSolver::kTextbook) {
+    w.height.SetConstantInputGain(HeightErrorInputMatrix(dt, mass, cos_theta_cos_phi));
+    w.height.Update();
+    w.height.Solve(xi_z, w.height_moves);
+    thrust_deviation = w.height_moves(0);
+    thrust = clip_thrust(ff.thrust_n + thrust_deviation);  // eq (27)
+    w.horizontal.SetConstantInputGain(HorizontalErrorInputMatrix(dt, mass, thrust));
+    w.horizontal.Update();
+    w.horizontal.Solve(xi_xy, w.horizontal_moves);
+    force_deviation = w.horizontal_moves.head<2>();
+  } else {
+    w.height_fast.FirstMove(xi_z.data(), cos_theta_cos_phi, &thrust_deviation);
+    thrust = clip_thrust(ff.thrust_n + thrust_deviation);  // eq (27)
+    if (w.equal_channels) {
+      w.x_fast.FirstMovePair(xi_xy.data(), xi_xy.data() + 2, thrust, &force_deviation.x(), &force_deviation.y());
+    } else {
+      w.x_fast.FirstMove(xi_xy.data(), thrust, &force_deviation.x());
+      w.y_fast.FirstMove(xi_xy.data() + 2, thrust, &force_deviation.y());
+    }
+  }
+
+  OuterLoopCommand& c = *command;
+  c.thrust_main_n = thrust;
+  c.thrust_saturated = thrust != ff.thrust_n + thrust_deviation;
+  c.thrust_reference_n = ff.thrust_n;
+  c.force_direction_reference = ff.force_direction;
+  c.force_direction =
+      LimitTiltSine(ff.force_direction + force_deviation, w.sin_tilt_max, &c.tilt_saturated);  // eq (29)
+  const Vec2 roll_pitch = DesiredRollPitch(c.force_direction, reference.yaw_rad);
+  c.euler_desired_rad = Vec3(roll_pitch.x(), roll_pitch.y(), reference.yaw_rad);
+  c.yaw_rate_desired_radps = reference.yaw_rate_radps;
+  c.status = (c.thrust_saturated || c.tilt_saturated) ? ControlStatus::kSaturated : ControlStatus::kOk;
+  if (!AllFinite(c)) WriteSafeOutput(params_, reference, command);  // overflow from huge but finite inputs
+  return c.status;
+}
+
+}  // namespace helitrack
