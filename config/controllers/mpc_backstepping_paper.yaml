@@ -2,7 +2,7 @@
 # Weights and horizons: Section V. Sample times and attitude gains are not in the paper: see docs/.
 type: mpc_backstepping
 outer:                                  # MPC of the translational error model, eqs (18)-(29)
-  sample_time_s: 0.05                   # Delta t (not in the paper; sweep in docs/paper-reproduction.md)
+  sample_time_s: 0.1                    # Delta t (not in the paper; sweeps in docs/outer-loop.md, docs/paper-reproduction.md)
   height:                               # state (z error, w error), input T_M deviation
     cost_horizon: 5                     # N2z
     control_horizon: 3                  # NFz
@@ -15,6 +15,7 @@ outer:                                  # MPC of the translational error model, 
     input_weight: 85.0                  # R_xy
   beyond_control_horizon: hold_last_move    # notes item 5
   input_gain_source: current_measurement    # notes item 4: B(k+i|k) held at the measurement
+  solver: scaled_gain                   # closed form of (26)/(28) via a precomputed eigen-decomposition (= textbook to 1e-9)
   tilt_max_rad: 0.5                     # commanded tilt limit before the attitude extraction
 inner:                                  # backstepping attitude loop, Section IV
   sample_time_s: 0.01

@@ -68,8 +68,13 @@ ControlStatus MpcBacksteppingController::Step(const Measurement& m, const Refere
   }
   ++step_count_;
 
-  const AttitudeMeasurement attitude{m.euler_rad, m.omega_body_radps};
-  const AttitudeCommand command{outer_command_.euler_desired_rad, euler_desired_rate_, outer_command_.thrust_main_n};
+  AttitudeMeasurement attitude;
+  attitude.euler_rad = m.euler_rad;
+  attitude.omega_body_radps = m.omega_body_radps;
+  AttitudeCommand command;
+  command.euler_desired_rad = outer_command_.euler_desired_rad;
+  command.euler_rate_desired_radps = euler_desired_rate_;
+  command.thrust_main_n = outer_command_.thrust_main_n;
   BacksteppingOutput inner_output;
   const ControlStatus inner_status = inner_.Update(attitude, command, &inner_output);
 

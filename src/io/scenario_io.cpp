@@ -86,6 +86,8 @@ void ReadOuter(ConfigReader r, OuterLoopMpcSettings* o) {
   r.ReadEnum("input_gain_source", &o->input_gain_source,
              {{"current_measurement", InputGainSource::kCurrentMeasurement},
               {"reference", InputGainSource::kReference}});
+  r.ReadEnum("solver", &o->solver,
+             {{"scaled_gain", OuterLoopSolver::kScaledGain}, {"textbook", OuterLoopSolver::kTextbook}});
   r.Read("tilt_max_rad", &o->tilt_max_rad);
   r.Read("thrust_min_n", &o->thrust_min_n);
   r.Read("thrust_max_n", &o->thrust_max_n);
@@ -154,6 +156,7 @@ void ReadController(ConfigReader r, const HelicopterParameters& vehicle, Control
   s.inner.thrust_tail_max_n = vehicle.thrust_tail_max_n;
   ReadOuter(r.Child("outer"), &s.outer);
   ReadInner(r.Child("inner"), &s);
+  if (const auto error = ValidateOuterLoopMpcSettings(s.outer)) throw ConfigError(r.Path("outer.") + *error);
   if (const auto error = ValidateMpcBacksteppingSettings(s)) throw ConfigError(*error);
   if (s.outer.thrust_max_n > vehicle.thrust_main_max_n + 1e-9)
     throw ConfigError(r.Path("outer.thrust_max_n") + " exceeds the vehicle's limits.thrust_main_max_n");
