@@ -18,7 +18,7 @@ outer:                                  # MPC of the translational error model, 
   solver: scaled_gain                   # closed form of (26)/(28) via a precomputed eigen-decomposition (= textbook to 1e-9)
   tilt_max_rad: 0.5                     # commanded tilt limit before the attitude extraction
 inner:                                  # backstepping attitude loop, Section IV
-  sample_time_s: 0.01
+  sample_time_s: 0.005                 # 200 Hz (docs/inner-loop.md)
   k_eta: [18.0, 34.0, 28.0]             # K_eta (not in the paper; docs/inner-loop.md)
   alpha: 20.0                           # [1/s] (not in the paper; docs/inner-loop.md)
   feedforward_euler_rate: false         # extension, off in the paper configuration

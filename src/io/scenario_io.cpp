@@ -112,6 +112,7 @@ void ReadInner(ConfigReader r, MpcBacksteppingSettings* s) {
   if ((b.k_z.array() < 0.0).any()) throw ConfigError(r.Path("k_z") + " must be non-negative");
   if (!(b.tilt_max_rad > 0.0)) throw ConfigError(r.Path("tilt_max_rad") + " must be positive");
   if (!(b.thrust_tail_max_n > 0.0)) throw ConfigError(r.Path("thrust_tail_max_n") + " must be positive");
+  if (const auto error = ValidateBacksteppingSettings(b)) throw ConfigError(r.Path(*error));
   r.Finish();
 }
 

@@ -71,8 +71,8 @@ const BadScenarioCase kBadScenarios[] = {
     {"missing_vehicle_file", "vehicle:\n  file: vehicles/none.yaml\n", "vehicles/none.yaml"},
     {"bad_vehicle_value", "vehicle:\n  mass_kg: -2\n", "vehicle.mass_kg must be positive"},
     {"rate_not_multiple", "plant:\n  step_s: 0.003\n", "integer multiple of plant.step_s"},
-    {"outer_rate_not_multiple", "controller:\n  inner:\n    sample_time_s: 0.015\n",
-     "controller.outer.sample_time_s (0.050000) must be an integer multiple"},
+    {"outer_rate_not_multiple", "controller:\n  inner:\n    sample_time_s: 0.03\n",
+     "must be an integer multiple of controller.inner.sample_time_s"},
     {"set_unknown_key", "--set plant.fidelty=full", "unknown setting 'plant.fidelty'"},
     {"set_bad_value", "--set duration_s=abc", "duration_s: expected a number, got 'abc'"},
     {"set_without_value", "--set duration_s", "--set expects KEY=VALUE"},
@@ -129,7 +129,7 @@ TEST(RunCli, WritesTimeseriesAndSummaryWholeAndReplacesOldResults) {
     EXPECT_NE(header.find(column), std::string::npos) << column;
   int rows = 0;
   for (std::string line; std::getline(csv, line);) ++rows;
-  EXPECT_EQ(rows, 201);  // 2 s at the 100 Hz inner loop, both ends included
+  EXPECT_EQ(rows, 401);  // 2 s at the 200 Hz inner loop, both ends included
   const nlohmann::json summary = nlohmann::json::parse(std::ifstream(out / "summary.json"));
   for (const char* key : {"rms_pos_error_m", "max_pos_error_m", "rms_pos_error_last10s_m",
                           "max_pos_error_after_gust_m", "recovery_time_s", "max_abs_a_rad", "max_abs_b_rad",

@@ -10,7 +10,7 @@ namespace helitrack {
 struct MpcBacksteppingSettings {
   OuterLoopMpcSettings outer;
   BacksteppingSettings inner;
-  double inner_sample_time_s = 0.01;  ///< the backstepping period; outer.sample_time_s must be an integer multiple
+  double inner_sample_time_s = 0.005;  ///< the backstepping period (200 Hz, docs/inner-loop.md); outer.sample_time_s must be an integer multiple
 };
 
 /// Returns a one-line message if the rates are inconsistent (outer period not an integer multiple of the inner).
