@@ -1,9 +1,9 @@
 #include "helitrack/control/backstepping.hpp"
+#include "helitrack/math/validation.hpp"
 
 #include <Eigen/LU>
 #include <algorithm>
 #include <cmath>
-#include <sstream>
 #include <stdexcept>
 
 #include "helitrack/math/rotation.hpp"
@@ -12,11 +12,6 @@
 namespace helitrack {
 namespace {
 
-std::string Message(const std::string& field, const std::string& requirement, double value) {
-  std::ostringstream out;
-  out << field << " must be " << requirement << ", got " << value;
-  return out.str();
-}
 
 bool CommandFinite(const AttitudeCommand& c, bool feedforward) {
   const bool base = c.euler_desired_rad.allFinite() && std::isfinite(c.thrust_main_n);
@@ -42,17 +37,17 @@ std::optional<std::string> ValidateBacksteppingSettings(const BacksteppingSettin
   const char* axes[] = {"x", "y", "z"};
   for (int i = 0; i < 3; ++i) {
     const std::string k_eta = std::string("k_eta.") + axes[i];
-    if (!std::isfinite(s.k_eta[i])) return Message(k_eta, "finite", s.k_eta[i]);
-    if (!(s.k_eta[i] > 0.0)) return Message(k_eta, "positive (K_eta positive definite)", s.k_eta[i]);
+    if (!std::isfinite(s.k_eta[i])) return FieldError(k_eta, "finite", s.k_eta[i]);
+    if (!(s.k_eta[i] > 0.0)) return FieldError(k_eta, "positive (K_eta positive definite)", s.k_eta[i]);
     const std::string k_z = std::string("k_z.") + axes[i];
-    if (!std::isfinite(s.k_z[i])) return Message(k_z, "finite", s.k_z[i]);
-    if (s.k_z[i] < 0.0) return Message(k_z, "non-negative", s.k_z[i]);
+    if (!std::isfinite(s.k_z[i])) return FieldError(k_z, "finite", s.k_z[i]);
+    if (s.k_z[i] < 0.0) return FieldError(k_z, "non-negative", s.k_z[i]);
   }
-  if (!std::isfinite(s.alpha) || !(s.alpha > 0.0)) return Message("alpha", "positive and finite", s.alpha);
+  if (!std::isfinite(s.alpha) || !(s.alpha > 0.0)) return FieldError("alpha", "positive and finite", s.alpha);
   if (!std::isfinite(s.tilt_max_rad) || !(s.tilt_max_rad > 0.0))
-    return Message("tilt_max_rad", "positive and finite", s.tilt_max_rad);
+    return FieldError("tilt_max_rad", "positive and finite", s.tilt_max_rad);
   if (!std::isfinite(s.thrust_tail_max_n) || !(s.thrust_tail_max_n > 0.0))
-    return Message("thrust_tail_max_n", "positive and finite", s.thrust_tail_max_n);
+    return FieldError("thrust_tail_max_n", "positive and finite", s.thrust_tail_max_n);
   return std::nullopt;
 }
 

@@ -1,8 +1,8 @@
 #include "helitrack/model/helicopter.hpp"
+#include "helitrack/math/validation.hpp"
 
 #include <algorithm>
 #include <cmath>
-#include <sstream>
 
 #include "helitrack/math/rotation.hpp"
 
@@ -10,11 +10,6 @@ namespace helitrack {
 
 namespace {
 
-std::string Message(const std::string& field, const std::string& requirement, double value) {
-  std::ostringstream out;
-  out << field << " must be " << requirement << ", got " << value;
-  return out.str();
-}
 
 Vec4 AsVec4(const RotorInputs& u) { return Vec4(u.thrust_main_n, u.thrust_tail_n, u.tilt_lon_rad, u.tilt_lat_rad); }
 
@@ -33,12 +28,7 @@ Vec2 FlapCommand(const Vec4& servo_output) { return Vec2(servo_output[kServoTilt
 }  // namespace
 
 std::optional<std::string> ValidateFidelityParameters(const PlantFidelityParameters& f) {
-  struct Scalar {
-    const char* name;
-    double value;
-    bool strictly_positive;
-  };
-  const Scalar scalars[] = {
+  const ScalarRule scalars[] = {
       {"fidelity.flapping_time_constant_s", f.flapping_time_constant_s, true},
       {"fidelity.servo_natural_frequency_radps", f.servo_natural_frequency_radps, true},
       {"fidelity.servo_damping_ratio", f.servo_damping_ratio, true},
@@ -50,11 +40,7 @@ std::optional<std::string> ValidateFidelityParameters(const PlantFidelityParamet
       {"fidelity.drag_area_m2.z", f.drag_area_m2.z(), false},
       {"fidelity.air_density_kgpm3", f.air_density_kgpm3, true},
   };
-  for (const Scalar& s : scalars) {
-    if (!std::isfinite(s.value)) return Message(s.name, "finite", s.value);
-    if (s.strictly_positive && !(s.value > 0.0)) return Message(s.name, "positive", s.value);
-    if (!s.strictly_positive && s.value < 0.0) return Message(s.name, "non-negative", s.value);
-  }
+  if (auto error = CheckScalars(scalars)) return error;
   return std::nullopt;
 }
 

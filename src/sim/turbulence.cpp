@@ -1,17 +1,12 @@
 #include "helitrack/sim/turbulence.hpp"
+#include "helitrack/math/validation.hpp"
 
 #include <algorithm>
 #include <cmath>
-#include <sstream>
 
 namespace helitrack {
 namespace {
 
-std::string Message(const std::string& field, const std::string& requirement, double value) {
-  std::ostringstream out;
-  out << field << " must be " << requirement << ", got " << value;
-  return out.str();
-}
 
 // sqrt(3) / 2: weight of the second normalised state in the v, w output y = sigma (z1 + sqrt(3) z2) / 2.
 constexpr double kHalfSqrt3 = 0.86602540378443864676;
@@ -46,18 +41,18 @@ DrydenScales ComputeDrydenScales(TurbulenceSeverity severity, double altitude_m)
 
 std::optional<std::string> ValidateDrydenTurbulenceOptions(const DrydenTurbulenceOptions& o) {
   if (!std::isfinite(o.sample_time_s) || !(o.sample_time_s > 0.0))
-    return Message("turbulence.sample_time_s", "positive and finite", o.sample_time_s);
+    return FieldError("turbulence.sample_time_s", "positive and finite", o.sample_time_s);
   if (!std::isfinite(o.min_airspeed_mps) || !(o.min_airspeed_mps > 0.0))
-    return Message("turbulence.min_airspeed_mps", "positive and finite", o.min_airspeed_mps);
+    return FieldError("turbulence.min_airspeed_mps", "positive and finite", o.min_airspeed_mps);
   if (!std::isfinite(o.mean_wind_azimuth_rad))
-    return Message("turbulence.mean_wind_azimuth_rad", "finite", o.mean_wind_azimuth_rad);
+    return FieldError("turbulence.mean_wind_azimuth_rad", "finite", o.mean_wind_azimuth_rad);
   switch (o.severity) {
     case TurbulenceSeverity::kLight:
     case TurbulenceSeverity::kModerate:
     case TurbulenceSeverity::kSevere:
       return std::nullopt;
   }
-  return Message("turbulence.severity", "light, moderate or severe", static_cast<double>(o.severity));
+  return FieldError("turbulence.severity", "light, moderate or severe", static_cast<double>(o.severity));
 }
 
 DrydenTurbulence::DrydenTurbulence(const DrydenTurbulenceOptions& options) : options_(options) { Reset(options.seed); }
