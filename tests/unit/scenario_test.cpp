@@ -154,6 +154,13 @@ TEST(RunCli, DivergedRunWritesWhatItHasMarkedFailedAndExitsOne) {
   EXPECT_NE(summary["failure_reason"].get<std::string>().find("diverged"), std::string::npos);
 }
 
+TEST(RunCli, MissingScenarioFileIsNamed) {
+  const test::CommandResult r = test::RunCommand(kCli + " run /nonexistent/scenario.yaml --out /tmp/never_written");
+  EXPECT_EQ(r.exit_code, 2);
+  EXPECT_NE(r.output.find("cannot open file '/nonexistent/scenario.yaml'"), std::string::npos) << r.output;
+  EXPECT_FALSE(fs::exists("/tmp/never_written"));
+}
+
 TEST(RunCli, HelpAndVersion) {
   EXPECT_EQ(test::RunCommand(kCli + " --help").exit_code, 0);
   const test::CommandResult run_help = test::RunCommand(kCli + " run --help");
