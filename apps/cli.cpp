@@ -1,5 +1,6 @@
 #include <cstdio>
 #include <exception>
+#include <stdexcept>
 #include <vector>
 
 #include "commands.hpp"
@@ -38,6 +39,9 @@ int RunCli(int argc, char** argv) {
       if (command->parsed()) return action();
     }
   } catch (const io::ConfigError& e) {
+    std::fprintf(stderr, "helitrack: error: %s\n", e.what());
+    return kExitBadInput;
+  } catch (const std::invalid_argument& e) {  // settings a constructor rejected: still bad input
     std::fprintf(stderr, "helitrack: error: %s\n", e.what());
     return kExitBadInput;
   } catch (const std::exception& e) {
