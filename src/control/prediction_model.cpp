@@ -174,6 +174,8 @@ void ScaledGainMpc::FirstMoves(const double* x0_a, const double* x0_b, double sc
 void ScaledGainMpc::FirstMove(const double* x0, double scale, double* move) const noexcept {
   if (n_ == 2) {
     FirstMoves<2>(x0, nullptr, scale, move, nullptr);
+  } else if (n_ == 4) {  // the 4-state horizontal subsystem of eqs (22)-(23) solved as one problem
+    FirstMoves<4>(x0, nullptr, scale, move, nullptr);
   } else {
     FirstMoves<0>(x0, nullptr, scale, move, nullptr);
   }
@@ -183,6 +185,8 @@ void ScaledGainMpc::FirstMovePair(const double* x0_a, const double* x0_b, double
                                   double* move_b) const noexcept {
   if (n_ == 2) {
     FirstMoves<2>(x0_a, x0_b, scale, move_a, move_b);
+  } else if (n_ == 4) {
+    FirstMoves<4>(x0_a, x0_b, scale, move_a, move_b);
   } else {
     FirstMoves<0>(x0_a, x0_b, scale, move_a, move_b);
   }
