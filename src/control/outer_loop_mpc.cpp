@@ -21,6 +21,9 @@ std::optional<std::string> ValidateOuterLoopMpcSettings(const OuterLoopMpcSettin
   if (!(std::isfinite(s.thrust_max_n) && s.thrust_max_n > s.thrust_min_n)) {
     return "thrust_max_n must be finite and > thrust_min_n, got " + std::to_string(s.thrust_max_n);
   }
+  if (s.qp_max_iterations < 1) {
+    return "qp_max_iterations must be >= 1, got " + std::to_string(s.qp_max_iterations);
+  }
   return std::nullopt;
 }
 
@@ -121,7 +124,15 @@ struct OuterLoopMpc::Impl {
         height_moves(height.num_moves()),
         horizontal_moves(horizontal.num_moves()),
         equal_channels(s.horizontal.state_weight.head<2>() == s.horizontal.state_weight.tail<2>()),
-        sin_tilt_max(std::sin(s.tilt_max_rad)) {}
+        sin_tilt_max(std::sin(s.tilt_max_rad)) {
+    if (s.constrained) {
+      height_qp = std::make_unique<ConstrainedSubsystemMpc>(
+          HeightPredictionSpec(s), HeightErrorInputMatrix(s.sample_time_s, params.mass_kg, 1.0), s.qp_max_iterations);
+      horizontal_qp = std::make_unique<ConstrainedSubsystemMpc>(
+          HorizontalPredictionSpec(s), HorizontalErrorInputMatrix(s.sample_time_s, params.mass_kg, 1.0),
+          s.qp_max_iterations);
+    }
+  }
 
   // One horizontal channel, (x, u) or (y, v): with Q diagonal and R = r I the 4-state problem of eqs (22)-(23)
   // separates into two double integrators with input gain -Delta t T_M / m, the same form as the height subsystem.
@@ -146,6 +157,8 @@ struct OuterLoopMpc::Impl {
   Eigen::VectorXd height_moves, horizontal_moves;
   bool equal_channels;  // same x and y weights: one factorisation serves both channels
   double sin_tilt_max;
+  // Constrained path (issue #7), built only when settings.constrained.
+  std::unique_ptr<ConstrainedSubsystemMpc> height_qp, horizontal_qp;
 };
 
 namespace {
@@ -188,7 +201,33 @@ OuterLoopMpc::~OuterLoopMpc() = default;
 OuterLoopMpc::OuterLoopMpc(OuterLoopMpc&&) noexcept = default;
 OuterLoopMpc& OuterLoopMpc::operator=(OuterLoopMpc&&) noexcept = default;
 
-void OuterLoopMpc::Reset() noexcept {}
+void OuterLoopMpc::Reset() noexcept {
+  if (impl_ && impl_->height_qp) {
+    impl_->height_qp->Reset();
+    impl_->horizontal_qp->Reset();
+  }
+}
+
+const ConstrainedSubsystemMpc* OuterLoopMpc::height_qp() const { return impl_ ? impl_->height_qp.get() : nullptr; }
+const ConstrainedSubsystemMpc* OuterLoopMpc::horizontal_qp() const {
+  return impl_ ? impl_->horizontal_qp.get() : nullptr;
+}
+
+namespace {
+// The worse of two QP outcomes for the loop: invalid > infeasible > iteration limit > optimal.
+BoxQpStatus WorseQp(BoxQpStatus a, BoxQpStatus b) {
+  const auto rank = [](BoxQpStatus s) {
+    switch (s) {
+      case BoxQpStatus::kOptimal: return 0;
+      case BoxQpStatus::kIterationLimit: return 1;
+      case BoxQpStatus::kInfeasible: return 2;
+      case BoxQpStatus::kInvalidInput: return 3;
+    }
+    return 3;
+  };
+  return rank(a) >= rank(b) ? a : b;
+}
+}  // namespace
 
 ControlStatus OuterLoopMpc::Update(const TranslationalMeasurement& measurement, const ReferenceSample& reference,
                                    OuterLoopCommand* command) noexcept {
@@ -216,7 +255,58 @@ ControlStatus OuterLoopMpc::Update(const TranslationalMeasurement& measurement, 
   double thrust = 0.0;
   const auto clip_thrust = [&](double t) { return std::clamp(t, s.thrust_min_n, s.thrust_max_n); };
 
-  if (s.input_gain_source == InputGainSource::kReference) {
+  BoxQpStatus qp_status = BoxQpStatus::kOptimal;
+  bool thrust_bound_active = false, tilt_bound_active = false;
+  if (s.constrained) {
+    // Issue #7: eq (24) minimised over the box on every move of the control horizons, in error coordinates
+    // T~ = T_M - T_Mr, F~ = F - F_r (docs/constrained-mpc.md). The shifted bounds lo - ref <= hi - ref are never
+    // crossed (rounding is monotone), so the box is non-empty even when the reference input lies outside it.
+    ConstrainedSubsystemMpc& hq = *w.height_qp;
+    ConstrainedSubsystemMpc& xyq = *w.horizontal_qp;
+    const bool by_reference = s.input_gain_source == InputGainSource::kReference;
+    if (by_reference) {
+      for (int i = 0; i < hq.model().cost_horizon(); ++i) {
+        const ReferenceInputs ff_i = ComputeReferenceInputs(params_, reference.acceleration_ned_mps2 +
+                                                                         (i * dt) * reference.jerk_ned_mps3);
+        hq.model().SetInputGain(i, HeightErrorInputMatrix(dt, mass, ff_i.vertical_direction));
+        if (i < hq.model().control_horizon()) {
+          hq.SetMoveBounds(i, Eigen::Matrix<double, 1, 1>(s.thrust_min_n - ff_i.thrust_n),
+                           Eigen::Matrix<double, 1, 1>(s.thrust_max_n - ff_i.thrust_n));
+        }
+      }
+      hq.SetProblemFromModel(xi_z);
+    } else {
+      for (int i = 0; i < hq.model().control_horizon(); ++i) {
+        hq.SetMoveBounds(i, Eigen::Matrix<double, 1, 1>(s.thrust_min_n - ff.thrust_n),
+                         Eigen::Matrix<double, 1, 1>(s.thrust_max_n - ff.thrust_n));
+      }
+      hq.SetScaledProblem(cos_theta_cos_phi, xi_z);
+    }
+    qp_status = hq.Solve(s.qp_warm_start);
+    thrust_deviation = hq.moves()(0);
+    thrust_bound_active = hq.FirstMoveAtBound();
+    thrust = clip_thrust(ff.thrust_n + thrust_deviation);  // eq (27); the clip only absorbs rounding here
+
+    const Vec2 unit_box(w.sin_tilt_max, w.sin_tilt_max);
+    if (by_reference) {
+      for (int i = 0; i < xyq.model().cost_horizon(); ++i) {
+        const ReferenceInputs ff_i = ComputeReferenceInputs(params_, reference.acceleration_ned_mps2 +
+                                                                         (i * dt) * reference.jerk_ned_mps3);
+        xyq.model().SetInputGain(i, HorizontalErrorInputMatrix(dt, mass, ff_i.thrust_n));
+        if (i < xyq.model().control_horizon()) {
+          xyq.SetMoveBounds(i, Vec2(-unit_box - ff_i.force_direction), Vec2(unit_box - ff_i.force_direction));
+        }
+      }
+      xyq.SetProblemFromModel(xi_xy);
+    } else {
+      const Vec2 lo = -unit_box - ff.force_direction, hi = unit_box - ff.force_direction;
+      for (int i = 0; i < xyq.model().control_horizon(); ++i) xyq.SetMoveBounds(i, lo, hi);
+      xyq.SetScaledProblem(thrust, xi_xy);
+    }
+    qp_status = WorseQp(qp_status, xyq.Solve(s.qp_warm_start));
+    force_deviation = xyq.moves().head<2>();
+    tilt_bound_active = xyq.FirstMoveAtBound();
+  } else if (s.input_gain_source == InputGainSource::kReference) {
     for (int i = 0; i < std::max(w.height.cost_horizon(), w.horizontal.cost_horizon()); ++i) {
       const Vec3 accel = reference.acceleration_ned_mps2 + (i * dt) * reference.jerk_ned_mps3;
       const ReferenceInputs ff_i = ComputeReferenceInputs(params_, accel);
@@ -263,7 +353,16 @@ ControlStatus OuterLoopMpc::Update(const TranslationalMeasurement& measurement, 
   const Vec2 roll_pitch = DesiredRollPitch(c.force_direction, reference.yaw_rad);
   c.euler_desired_rad = Vec3(roll_pitch.x(), roll_pitch.y(), reference.yaw_rad);
   c.yaw_rate_desired_radps = reference.yaw_rate_radps;
+  c.thrust_saturated = c.thrust_saturated || thrust_bound_active;
+  c.tilt_saturated = c.tilt_saturated || tilt_bound_active;
   c.status = (c.thrust_saturated || c.tilt_saturated) ? ControlStatus::kSaturated : ControlStatus::kOk;
+  if (qp_status == BoxQpStatus::kIterationLimit) {
+    c.status = ControlStatus::kSolverIterationLimit;  // the output is the capped QP's feasible iterate
+  } else if (qp_status == BoxQpStatus::kInfeasible || qp_status == BoxQpStatus::kInvalidInput) {
+    WriteSafeOutput(params_, reference, command);
+    c.status = qp_status == BoxQpStatus::kInfeasible ? ControlStatus::kInfeasible : ControlStatus::kInvalidInput;
+    return c.status;
+  }
   if (!AllFinite(c)) WriteSafeOutput(params_, reference, command);  // overflow from huge but finite inputs
   return c.status;
 }

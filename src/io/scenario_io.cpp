@@ -91,6 +91,9 @@ void ReadOuter(ConfigReader r, OuterLoopMpcSettings* o) {
   r.Read("tilt_max_rad", &o->tilt_max_rad);
   r.Read("thrust_min_n", &o->thrust_min_n);
   r.Read("thrust_max_n", &o->thrust_max_n);
+  r.Read("constrained", &o->constrained);  // issue #7, docs/constrained-mpc.md
+  r.Read("qp_max_iterations", &o->qp_max_iterations);
+  r.Read("qp_warm_start", &o->qp_warm_start);
   if (!(o->tilt_max_rad > 0.0 && o->tilt_max_rad < 0.5 * kPi))
     throw ConfigError(r.Path("tilt_max_rad") + " must be in (0, pi/2)");
   if (!(o->thrust_min_n >= 0.0 && o->thrust_max_n > o->thrust_min_n))

@@ -12,6 +12,7 @@
 #include <optional>
 #include <string>
 
+#include "helitrack/control/constrained_mpc.hpp"
 #include "helitrack/control/prediction_model.hpp"
 #include "helitrack/control/reference.hpp"
 #include "helitrack/control/status.hpp"
@@ -66,6 +67,13 @@ struct OuterLoopMpcSettings {
   double tilt_max_rad = 0.5;
   double thrust_min_n = 0.0;      ///< limits applied to the commanded T_M (clip after solve in the paper's MPC) [N]
   double thrust_max_n = 201.105;  ///< [N]
+  /// Issue #7 (extension, off in the paper configuration): minimise eq (24) subject to box constraints on every move
+  /// of the control horizons, T_M in [thrust_min_n, thrust_max_n] and |F_x|, |F_y| <= sin(tilt_max_rad) (a box
+  /// around the disk; the disk limit is still applied to the first move afterwards), with the exact box-QP solver
+  /// (docs/constrained-mpc.md). Ignores `solver`; with kCurrentMeasurement S is rebuilt as s^2 H0'QH0 + r I.
+  bool constrained = false;
+  int qp_max_iterations = 100;  ///< cap on active-set iterations per subsystem QP (>= 1)
+  bool qp_warm_start = true;    ///< start each QP from the previous plan shifted by one move (else from U = 0)
 };
 
 /// Returns a one-line message naming the first bad settings field and its value, or nothing when they are valid.
@@ -127,9 +135,9 @@ struct OuterLoopCommand {
 
 /// The outer loop. Construction validates the parameters and settings (std::invalid_argument naming the field) and
 /// builds every matrix that does not change; Update() is the per-sample call: no allocation, no throw,
-/// deterministic, and it keeps no state between samples (Reset() has nothing to clear; it exists for the loop
-/// interface). A non-finite measurement or reference (or a non-finite result) gives kInvalidInput and the safe
-/// output: thrust m g, level attitude at the reference yaw if it is finite (else 0), zero yaw rate.
+/// deterministic. Unconstrained it keeps no state between samples; with settings.constrained it keeps the QP warm
+/// starts, which Reset() clears. A non-finite measurement or reference (or a non-finite result) gives kInvalidInput
+/// and the safe output: thrust m g, level attitude at the reference yaw if it is finite (else 0), zero yaw rate.
 class OuterLoopMpc {
  public:
   OuterLoopMpc(const HelicopterParameters& params, const OuterLoopMpcSettings& settings);
@@ -138,12 +146,19 @@ class OuterLoopMpc {
   OuterLoopMpc& operator=(OuterLoopMpc&&) noexcept;
 
   /// One sample: eqs (25)-(29), the tilt and thrust limits and the attitude extraction. Returns command->status:
-  /// kOk, kSaturated (a thrust or tilt limit was applied) or kInvalidInput (also when `command` is null).
+  /// kOk, kSaturated (a thrust or tilt limit was applied) or kInvalidInput (also when `command` is null). With
+  /// settings.constrained also kSolverIterationLimit (the QP hit qp_max_iterations; the output is its feasible
+  /// iterate) and kInfeasible (the safe output; cannot occur with valid settings).
   ControlStatus Update(const TranslationalMeasurement& measurement, const ReferenceSample& reference,
                        OuterLoopCommand* command) noexcept;
   void Reset() noexcept;
 
   const OuterLoopMpcSettings& settings() const { return settings_; }
+
+  /// The constrained subsystem QPs of the last Update (S, f, bounds, moves, solver info); null unless
+  /// settings.constrained. For tests and diagnostics.
+  const ConstrainedSubsystemMpc* height_qp() const;
+  const ConstrainedSubsystemMpc* horizontal_qp() const;
 
  private:
   struct Impl;
