@@ -156,8 +156,9 @@ TEST(ConstrainedMpc, SubsystemQpsMatchBruteForceAndSatisfyKktAtRandomStates) {
       ref.acceleration_ned_mps2 = Vec3(4.0 * u(rng), 4.0 * u(rng), 8.0 * u(rng));
       ref.yaw_rad = u(rng);
       TranslationalMeasurement meas;
-      meas.position_ned_m = ref.position_ned_m + test::RandomVec3(rng, -3.0, 3.0);
-      meas.velocity_ned_mps = ref.velocity_ned_mps + test::RandomVec3(rng, -3.0, 3.0);
+      // Height errors up to 15 m / 10 m/s so that T_M bounds (0 and 2.5 m g) bind in a good share of the states.
+      meas.position_ned_m = ref.position_ned_m + Vec3(3.0 * u(rng), 3.0 * u(rng), 15.0 * u(rng));
+      meas.velocity_ned_mps = ref.velocity_ned_mps + Vec3(3.0 * u(rng), 3.0 * u(rng), 10.0 * u(rng));
       meas.euler_rad = Vec3(0.3 * u(rng), 0.3 * u(rng), u(rng));
       OuterLoopCommand cmd;
       const ControlStatus status = mpc.Update(meas, ref, &cmd);
@@ -232,7 +233,7 @@ TEST(ConstrainedMpc, ReferenceInputOutsideTheBoxKeepsTheShiftedBoxNonEmpty) {
   OuterLoopMpcSettings s = ConstrainedSettings();
   OuterLoopMpc mpc(params, s);
   ReferenceSample ref;
-  ref.acceleration_ned_mps2 = Vec3(6.0, -6.0, -20.0);  // T_Mr ~ 3.2 m g > T_max, |F_r| > sin(0.3) on each axis
+  ref.acceleration_ned_mps2 = Vec3(12.0, -12.0, -20.0);  // T_Mr = 3.5 m g > T_max, |F_xr|, |F_yr| = 0.35 > sin(0.3)
   const ReferenceInputs ff = ComputeReferenceInputs(params, ref.acceleration_ned_mps2);
   ASSERT_GT(ff.thrust_n, s.thrust_max_n);
   ASSERT_GT(ff.force_direction.cwiseAbs().minCoeff(), std::sin(s.tilt_max_rad));
@@ -304,12 +305,13 @@ RunSummary RunAggressiveHelix(bool constrained) {
   const SimulationResult result = Simulate(sc.vehicle, sc.simulation, *trajectory, controller);
   EXPECT_FALSE(result.failed) << result.failure_reason;
   EXPECT_EQ(result.samples.size(), controller.log.size());
+  const std::size_t count = std::min(result.samples.size(), controller.log.size());
   const int per_outer = static_cast<int>(std::lround(o.sample_time_s / ms.inner_sample_time_s));
   const double sin_tilt = std::sin(o.tilt_max_rad);
   RunSummary r;
   double sum_sq = 0.0;
   int n_last = 0;
-  for (std::size_t k = 0; k < result.samples.size(); ++k) {
+  for (std::size_t k = 0; k < count; ++k) {
     const SimulationSample& smp = result.samples[k];
     const Vec3 ep = smp.state.position_ned_m - smp.reference.position_ned_m;
     if (smp.time_s >= 10.0) r.max_error_after_10s_m = std::max(r.max_error_after_10s_m, ep.norm());
@@ -339,7 +341,7 @@ RunSummary RunAggressiveHelix(bool constrained) {
   return r;
 }
 
-TEST(ConstrainedMpc, AggressiveHelixStaysInsideTheBoundsAndCostsLessThanClipAfterSolve) {
+TEST(ConstrainedMpc, AggressiveHelixStaysInsideTheBoundsWithBoundedError) {
   const RunSummary clip = RunAggressiveHelix(false);
   const RunSummary qp = RunAggressiveHelix(true);
   for (const auto& [name, r] : {std::pair<const char*, const RunSummary&>{"clip-after-solve", clip},
