@@ -36,5 +36,6 @@ wind:
     severity: none            # light | moderate | severe: Dryden, seeded
     entry: drag
     seed: 1
-controller:
+controller:                 # the paper's controller and weights, with offset-free tracking (docs/offset-free.md)
   file: controllers/mpc_backstepping_paper.yaml
+  offset_free: true           # --set controller.offset_free=false shows the offset

@@ -23,3 +23,7 @@ inner:                                  # backstepping attitude loop, Section IV
   alpha: 20.0                           # [1/s] (not in the paper; docs/inner-loop.md)
   feedforward_euler_rate: false         # extension, off in the paper configuration
   k_z: [0.0, 0.0, 0.0]                  # extension (z1 damping), off in the paper configuration
+offset_free: false                      # issue #8 extension, off in the paper configuration (docs/offset-free.md)
+disturbance_observer:                   # used only with offset_free
+  bandwidth_radps: 1.0                  # both observer poles at exp(-omega h), h = inner.sample_time_s
+  limit_mps2: 3.0                       # per-axis bound on |d_hat|

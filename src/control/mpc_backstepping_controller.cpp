@@ -25,6 +25,8 @@ std::optional<std::string> ValidateMpcBacksteppingSettings(const MpcBackstepping
     return "controller.outer.sample_time_s (" + std::to_string(s.outer.sample_time_s) +
            ") must be an integer multiple of controller.inner.sample_time_s (" +
            std::to_string(s.inner_sample_time_s) + ")";
+  if (const auto error = ValidateDisturbanceObserverSettings(s.disturbance_observer, s.inner_sample_time_s))
+    return "controller." + *error;
   return std::nullopt;
 }
 
@@ -34,12 +36,17 @@ MpcBacksteppingController::MpcBacksteppingController(const HelicopterParameters&
       settings_(settings),
       outer_(params, settings.outer),
       inner_(params, settings.inner),
+      observer_(params, settings.disturbance_observer, settings.inner_sample_time_s),
       inner_steps_per_outer_(std::max(1, RatioOrZero(settings.outer.sample_time_s, settings.inner_sample_time_s))) {
   Reset();
 }
 
 void MpcBacksteppingController::Reset() noexcept {
   outer_.Reset();
+  observer_.Reset();
+  applied_thrust_n_ = 0.0;
+  applied_thrust_direction_ned_ = Vec3::UnitZ();
+  has_applied_command_ = false;
   step_count_ = 0;
   outer_command_ = OuterLoopCommand{};
   outer_command_.thrust_main_n = params_.WeightN();
@@ -50,10 +57,23 @@ void MpcBacksteppingController::Reset() noexcept {
 
 ControlStatus MpcBacksteppingController::Step(const Measurement& m, const ReferenceSample& reference,
                                               ControllerOutput* output) noexcept {
+  if (settings_.offset_free) {
+    // At the inner rate: every velocity sample is used and the model input is exactly what was sent over the last
+    // period (the thrust changes each inner step through the inner loop's pass-through and limits).
+    observer_.Update(m.velocity_ned_mps, applied_thrust_n_, applied_thrust_direction_ned_, has_applied_command_);
+  }
   ControlStatus outer_status = outer_command_.status;
   if (step_count_ % inner_steps_per_outer_ == 0) {
     const TranslationalMeasurement translational{m.position_ned_m, m.velocity_ned_mps, m.euler_rad};
-    outer_status = outer_.Update(translational, reference, &outer_command_);
+    if (settings_.offset_free) {
+      // d_hat as a known input of (14): the feed-forward T_Mr R(eta_r) e3 = m (g e3 - (a_r - d_hat)) cancels it, and
+      // the deviation model the MPC predicts is unchanged (docs/offset-free.md).
+      ReferenceSample compensated = reference;
+      compensated.acceleration_ned_mps2 -= observer_.estimate_mps2();
+      outer_status = outer_.Update(translational, compensated, &outer_command_);
+    } else {
+      outer_status = outer_.Update(translational, reference, &outer_command_);
+    }
     // eta_d_dot for the optional feed-forward: backward difference of the held attitude command, yaw unwrapped.
     if (has_previous_ && IsUsable(outer_status)) {
       Vec3 delta = outer_command_.euler_desired_rad - previous_euler_desired_;
@@ -84,6 +104,13 @@ ControlStatus MpcBacksteppingController::Step(const Measurement& m, const Refere
   ControlStatus status = Worse(outer_status, inner_status);
   if (status == ControlStatus::kOk && output->saturated) status = ControlStatus::kSaturated;
   output->status = status;
+  // Realised command for the observer: the main thrust sent and the thrust direction R(eta_d) e3 of the attitude
+  // the inner loop is tracking (after the tilt limit). A safe output is not modelled: the observer re-synchronises.
+  has_applied_command_ = IsUsable(status);
+  if (has_applied_command_) {
+    applied_thrust_n_ = output->inputs.thrust_main_n;
+    applied_thrust_direction_ned_ = RotationBodyToNed(outer_command_.euler_desired_rad).col(2);
+  }
   return status;
 }
 

@@ -157,6 +157,13 @@ void ReadController(ConfigReader r, const HelicopterParameters& vehicle, Control
   s.inner.thrust_tail_max_n = vehicle.thrust_tail_max_n;
   ReadOuter(r.Child("outer"), &s.outer);
   ReadInner(r.Child("inner"), &s);
+  r.Read("offset_free", &s.offset_free);
+  {
+    ConfigReader dr = r.Child("disturbance_observer");
+    dr.Read("bandwidth_radps", &s.disturbance_observer.bandwidth_radps);
+    dr.Read("limit_mps2", &s.disturbance_observer.limit_mps2);
+    dr.Finish();
+  }
   if (const auto error = ValidateOuterLoopMpcSettings(s.outer)) throw ConfigError(r.Path("outer.") + *error);
   if (const auto error = ValidateMpcBacksteppingSettings(s)) throw ConfigError(*error);
   if (s.outer.thrust_max_n > vehicle.thrust_main_max_n + 1e-9)

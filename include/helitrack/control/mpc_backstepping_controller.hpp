@@ -1,8 +1,11 @@
 #pragma once
 // The paper's hierarchical controller (Fig. 1): the outer-loop MPC of Section III at its sample time Delta t, the
-// backstepping attitude loop of Section IV at a faster inner rate, zero-order hold between them.
+// backstepping attitude loop of Section IV at a faster inner rate, zero-order hold between them. Optional
+// offset-free tracking (issue #8, docs/offset-free.md): a disturbance observer's estimate d_hat enters the MPC as a
+// known input of model (14), through the reference acceleration a_r - d_hat.
 #include "helitrack/control/backstepping.hpp"
 #include "helitrack/control/controller.hpp"
+#include "helitrack/control/disturbance_observer.hpp"
 #include "helitrack/control/outer_loop_mpc.hpp"
 
 namespace helitrack {
@@ -11,9 +14,14 @@ struct MpcBacksteppingSettings {
   OuterLoopMpcSettings outer;
   BacksteppingSettings inner;
   double inner_sample_time_s = 0.005;  ///< the backstepping period (200 Hz, docs/inner-loop.md); outer.sample_time_s must be an integer multiple
+  /// Offset-free tracking: the MPC is given a_r - d_hat (docs/offset-free.md). Off in the paper configuration.
+  bool offset_free = false;
+  /// The observer of d, run at the inner rate (used only with offset_free).
+  DisturbanceObserverSettings disturbance_observer;
 };
 
-/// Returns a one-line message if the rates are inconsistent (outer period not an integer multiple of the inner).
+/// Returns a one-line message if the rates are inconsistent (outer period not an integer multiple of the inner) or
+/// the observer settings are invalid.
 std::optional<std::string> ValidateMpcBacksteppingSettings(const MpcBacksteppingSettings& settings);
 
 class MpcBacksteppingController final : public TrackingController {
@@ -27,18 +35,25 @@ class MpcBacksteppingController final : public TrackingController {
                      ControllerOutput* output) noexcept override;
 
   const OuterLoopCommand& last_outer_command() const { return outer_command_; }
+  /// d_hat [m/s^2] (NED); stays zero when offset_free is off.
+  const Vec3& disturbance_estimate_mps2() const { return observer_.estimate_mps2(); }
 
  private:
   HelicopterParameters params_;
   MpcBacksteppingSettings settings_;
   OuterLoopMpc outer_;
   BacksteppingAttitude inner_;
+  TranslationalDisturbanceObserver observer_;
   int inner_steps_per_outer_ = 1;
   int step_count_ = 0;
   OuterLoopCommand outer_command_;            // zero-order hold of the outer loop between its samples
   Vec3 previous_euler_desired_ = Vec3::Zero();
   Vec3 euler_desired_rate_ = Vec3::Zero();    // backward difference over Delta t, for the eta_d_dot extension
   bool has_previous_ = false;
+  // The realised command of the last sample (after every limit), the observer's model input over the period.
+  double applied_thrust_n_ = 0.0;
+  Vec3 applied_thrust_direction_ned_ = Vec3::UnitZ();
+  bool has_applied_command_ = false;
 };
 
 }  // namespace helitrack
