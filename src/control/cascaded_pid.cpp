@@ -20,7 +20,8 @@ std::optional<std::string> ValidateCascadedPidSettings(const CascadedPidSettings
     const Vec3& v;
   } gains[] = {{"position_p", s.position_p}, {"velocity_p", s.velocity_p}, {"velocity_i", s.velocity_i},
                {"velocity_d", s.velocity_d}, {"attitude_p", s.attitude_p}, {"rate_p", s.rate_p},
-               {"rate_i", s.rate_i},         {"rate_d", s.rate_d}};
+               {"rate_i", s.rate_i},         {"rate_d", s.rate_d},
+               {"rate_ff", s.rate_ff}};
   for (const auto& g : gains)
     if ((g.v.array() < 0.0).any()) return std::string("controller.") + g.name + " must be non-negative";
   if (!(s.tilt_max_rad > 0.0 && s.tilt_max_rad < 0.5 * kPi)) return "controller.tilt_max_rad must be in (0, pi/2)";
@@ -116,7 +117,8 @@ ControlStatus CascadedPid::Step(const Measurement& m, const ReferenceSample& ref
   previous_rate_error_ = rate_error;
   has_previous_ = true;
   const Vec3& inertia = params_.inertia_diag_kgm2;
-  const Vec3 angular_accel_sp = s.rate_p.cwiseProduct(rate_error) + rate_integral_ + s.rate_d.cwiseProduct(rate_error_rate);
+  const Vec3 angular_accel_sp = s.rate_ff.cwiseProduct(rate_sp) + s.rate_p.cwiseProduct(rate_error) + rate_integral_ +
+                                s.rate_d.cwiseProduct(rate_error_rate);
   const Vec3 torque = inertia.cwiseProduct(angular_accel_sp) +
                       m.omega_body_radps.cross(inertia.cwiseProduct(m.omega_body_radps));
 

@@ -135,6 +135,7 @@ void ReadCascadedPid(ConfigReader& r, const HelicopterParameters& vehicle, Casca
   r.Read("rate_p", &s->rate_p);
   r.Read("rate_i", &s->rate_i);
   r.Read("rate_d", &s->rate_d);
+  r.Read("rate_ff", &s->rate_ff);
   r.Read("tilt_input_max_rad", &s->tilt_input_max_rad);
   r.Read("thrust_tail_max_n", &s->thrust_tail_max_n);
   if (const auto error = ValidateCascadedPidSettings(*s)) throw ConfigError(*error);

@@ -35,18 +35,41 @@ TEST(CascadedPid, HoldsHoverFromAnOffsetStart) {
   EXPECT_TRUE(ComputeMetrics(p, s, r).inputs_within_limits);
 }
 
-TEST(CascadedPid, TracksThePaperHelixThroughTheGust) {
-  // Stated figures (measured): about 2 mm RMS over the last 10 s, about 0.41 m peak after the gust onset.
-  const io::Scenario sc = io::LoadScenario(test::SourcePath("config/paper_helix.yaml"),
+RunMetrics FlyPid(const std::string& scenario) {
+  const io::Scenario sc = io::LoadScenario(test::SourcePath(scenario),
                                            {{}, test::SourcePath("config/controllers/cascaded_pid.yaml")});
   CascadedPid pid(sc.vehicle, sc.controller.cascaded_pid);
   const auto helix = io::MakeTrajectory(sc.trajectory);
   const SimulationResult r = Simulate(sc.vehicle, sc.simulation, *helix, pid);
-  const RunMetrics m = ComputeMetrics(sc.vehicle, sc.simulation, r);
+  return ComputeMetrics(sc.vehicle, sc.simulation, r);
+}
+
+TEST(CascadedPid, TracksThePaperHelixThroughTheGust) {
+  // Stated figures (measured, docs/comparison.md): 0.7 mm RMS over the last 10 s, 0.346 m peak after the gust onset,
+  // recovery to 0.1 m in 1.36 s, 0.1 % of the samples saturated.
+  const RunMetrics m = FlyPid("config/paper_helix.yaml");
+  ASSERT_FALSE(m.failed);
+  EXPECT_LT(m.rms_pos_error_last10s_m, 0.002);
+  ASSERT_TRUE(m.max_pos_error_after_gust_m.has_value());
+  EXPECT_LT(*m.max_pos_error_after_gust_m, 0.40);
+  ASSERT_TRUE(m.recovery_time_s.has_value());
+  EXPECT_LT(*m.recovery_time_s, 2.0);
+  EXPECT_TRUE(m.inputs_within_limits);
+}
+
+TEST(CascadedPid, TracksTheHelixOnTheFullPlantWithFlappingWithoutLivingOnItsLimits) {
+  // The full plant: rotor flapping lag tau_e = 0.1 s with rate coupling, servos, drag, tail-rotor side force.
+  // The old defaults (rate_p 30, attitude_p 8, no rate feed-forward) saturated 77 % of the time and tracked to
+  // 5.6 cm; the retuned ones (rate loop below 1/tau_e, rate feed-forward = flapping damping) measure 4.3 mm RMS,
+  // 0.500 m peak, 2.57 s recovery, 0.4 % saturated.
+  const RunMetrics m = FlyPid("config/xcell_full_wind.yaml");
   ASSERT_FALSE(m.failed);
   EXPECT_LT(m.rms_pos_error_last10s_m, 0.01);
   ASSERT_TRUE(m.max_pos_error_after_gust_m.has_value());
-  EXPECT_LT(*m.max_pos_error_after_gust_m, 0.6);
+  EXPECT_LT(*m.max_pos_error_after_gust_m, 0.55);
+  ASSERT_TRUE(m.recovery_time_s.has_value());
+  EXPECT_LT(*m.recovery_time_s, 3.5);
+  EXPECT_LT(m.saturated_fraction, 0.05);
   EXPECT_TRUE(m.inputs_within_limits);
 }
 

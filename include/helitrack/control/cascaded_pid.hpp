@@ -7,6 +7,7 @@
 
 namespace helitrack {
 
+/// Defaults: the X-Cell 60 tuning of config/controllers/cascaded_pid.yaml (docs/comparison.md).
 struct CascadedPidSettings {
   double sample_time_s = 0.01;                      ///< one period for every loop [s]
   Vec3 position_p = Vec3(1.0, 1.0, 1.0);            ///< velocity setpoint per position error [1/s]
@@ -18,11 +19,15 @@ struct CascadedPidSettings {
   double tilt_max_rad = 0.5;                        ///< limit on the commanded tilt [rad]
   double thrust_min_n = 0.0;                        ///< [N]
   double thrust_max_n = 201.105;                    ///< [N]
-  Vec3 attitude_p = Vec3(8.0, 8.0, 4.0);            ///< body-rate setpoint per attitude error [1/s]
+  Vec3 attitude_p = Vec3(6.0, 6.0, 4.0);            ///< body-rate setpoint per attitude error [1/s]
   Vec3 rate_max_radps = Vec3(3.0, 3.0, 2.0);        ///< body-rate setpoint limit [rad/s]
-  Vec3 rate_p = Vec3(30.0, 30.0, 15.0);             ///< angular acceleration per rate error [1/s]
+  Vec3 rate_p = Vec3(8.0, 8.0, 15.0);               ///< angular acceleration per rate error [1/s]
   Vec3 rate_i = Vec3(0.0, 0.0, 0.0);                ///< angular acceleration per integrated rate error [1/s^2]
   Vec3 rate_d = Vec3(0.0, 0.0, 0.0);                ///< angular acceleration per rate-error rate [-]
+  /// Angular acceleration per body-rate setpoint [1/s] (PX4 MC_*RATE_FF, ArduPilot ATC_RAT_*_FF): the command that
+  /// holds a rate against the rotor's flapping damping (c_m - z_m T) tau_e / I without waiting for the rate error.
+  /// X-Cell 60: 70.9 N m/rad * 0.1 s / (0.18, 0.34) kg m^2 = (39.4, 20.9) [1/s]; yaw has no flapping lag.
+  Vec3 rate_ff = Vec3(40.0, 20.0, 0.0);
   double tilt_input_max_rad = 0.17;                 ///< |a|, |b| limit [rad]
   double thrust_tail_max_n = 27.0;                  ///< |T_T| limit [N]
 };

@@ -1,0 +1,28 @@
+# The paper's architecture (MPC outer loop + backstepping inner loop) tuned for the paper's helix and gust;
+# chosen by the sweep in docs/comparison.md (tools/sweep_tuned.py). Differences from mpc_backstepping_paper.yaml:
+# a faster outer loop (Q_xy position weight 20 instead of 5, R_xy 10 instead of 85; Q_z (300, 30), R_z 0.005)
+# and the eta_d_dot feed-forward in the inner loop. No offset-free (disturbance-observer) option exists in this
+# branch yet: on xcell_full_wind the ~8 cm steady offset from the unmodelled tail-rotor side force remains.
+type: mpc_backstepping
+outer:
+  sample_time_s: 0.1                    # Delta t; 0.05 (horizons doubled) was no better (docs/comparison.md)
+  height:
+    cost_horizon: 5
+    control_horizon: 3
+    state_weight: [300.0, 30.0]
+    input_weight: 0.005
+  horizontal:
+    cost_horizon: 10
+    control_horizon: 6
+    state_weight: [20.0, 15.0, 20.0, 15.0]
+    input_weight: 10.0
+  beyond_control_horizon: hold_last_move
+  input_gain_source: current_measurement
+  solver: scaled_gain
+  tilt_max_rad: 0.5
+inner:
+  sample_time_s: 0.005                  # 200 Hz, 20 inner steps per outer step
+  k_eta: [18.0, 34.0, 28.0]             # alpha^2 I / 4: critically damped at alpha / 2 = 10 rad/s
+  alpha: 20.0                           # 30 and 40 help on the paper plant but go unstable with the flapping lag
+  feedforward_euler_rate: true          # extension: eta_d_dot feed-forward
+  k_z: [0.0, 0.0, 0.0]                  # extension off: k_z = 5 destabilised every high-gain point of the sweep
