@@ -1,8 +1,9 @@
 # The paper's architecture (MPC outer loop + backstepping inner loop) tuned for the paper's helix and gust;
 # chosen by the sweep in docs/comparison.md (tools/sweep_tuned.py). Differences from mpc_backstepping_paper.yaml:
-# a faster outer loop (Q_xy position weight 20 instead of 5, R_xy 10 instead of 85; Q_z (300, 30), R_z 0.005)
-# and the eta_d_dot feed-forward in the inner loop. No offset-free (disturbance-observer) option exists in this
-# branch yet: on xcell_full_wind the ~8 cm steady offset from the unmodelled tail-rotor side force remains.
+# a faster outer loop (Q_xy position weight 20 instead of 5, R_xy 17 instead of 85; Q_z (300, 30), R_z 0.005),
+# the input constraints inside the MPC (docs/constrained-mpc.md), offset-free tracking (docs/offset-free.md) and the
+# eta_d_dot feed-forward in the inner loop. R_xy = 17 with the constraints is the centre of the region of the final
+# sweep (docs/comparison.md) that beats the cascaded PID on both scenarios.
 type: mpc_backstepping
 outer:
   sample_time_s: 0.1                    # Delta t; 0.05 (horizons doubled) was no better (docs/comparison.md)
@@ -15,14 +16,19 @@ outer:
     cost_horizon: 10
     control_horizon: 6
     state_weight: [20.0, 15.0, 20.0, 15.0]
-    input_weight: 10.0
+    input_weight: 17.0
   beyond_control_horizon: hold_last_move
   input_gain_source: current_measurement
   solver: scaled_gain
   tilt_max_rad: 0.5
+  constrained: true                     # box constraints inside the QP (exact box-QP solver, warm-started)
 inner:
   sample_time_s: 0.005                  # 200 Hz, 20 inner steps per outer step
   k_eta: [18.0, 34.0, 28.0]             # alpha^2 I / 4: critically damped at alpha / 2 = 10 rad/s
   alpha: 20.0                           # 30 and 40 help on the paper plant but go unstable with the flapping lag
   feedforward_euler_rate: true          # extension: eta_d_dot feed-forward
   k_z: [0.0, 0.0, 0.0]                  # extension off: k_z = 5 destabilised every high-gain point of the sweep
+offset_free: true                       # disturbance observer fed to the MPC as a known input (docs/offset-free.md)
+disturbance_observer:
+  bandwidth_radps: 1.0
+  limit_mps2: 3.0

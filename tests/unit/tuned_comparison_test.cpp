@@ -1,5 +1,6 @@
 // Issue #9: the tuned MPC + backstepping configuration against the baseline users fly today (the cascaded PID), on
-// the paper's scenario: it must beat the baseline on each of the three figures of merit, inside the input limits.
+// the paper's scenario and on the higher-fidelity X-Cell in wind: it must beat the baseline on each of the three
+// figures of merit, inside the input limits.
 #include <gtest/gtest.h>
 
 #include "helitrack/io/scenario_io.hpp"
@@ -9,8 +10,6 @@
 
 namespace helitrack {
 namespace {
-
-constexpr double kRecoveryRatioLimit = 1.5;  // tuned recovery / baseline recovery, measured 1.32
 
 RunMetrics Fly(const std::string& scenario, const std::string& controller_file) {
   const io::Scenario sc =
@@ -31,16 +30,19 @@ void ExpectTunedBeatsBaseline(const std::string& scenario) {
   EXPECT_LT(tuned.rms_pos_error_last10s_m, pid.rms_pos_error_last10s_m);
   ASSERT_TRUE(tuned.max_pos_error_after_gust_m && pid.max_pos_error_after_gust_m);
   EXPECT_LT(*tuned.max_pos_error_after_gust_m, *pid.max_pos_error_after_gust_m);
-  // Measured (docs/comparison.md): tuned 0.6 mm / 0.310 m / 1.79 s, PID 0.7 mm / 0.346 m / 1.36 s. The tuned
-  // configuration does NOT beat the baseline's recovery time (not reached, issue #9 left open on that metric); the
-  // test holds both to recovering inside the run, and the tuned one to within 1.5x of the baseline.
+  // Measured (docs/comparison.md): paper_helix tuned 0.65 mm / 0.308 m / 1.20 s against PID 0.67 mm / 0.346 m /
+  // 1.36 s; xcell_full_wind tuned 1.7 mm / 0.485 m / 1.13 s against PID 4.3 mm / 0.500 m / 2.57 s.
   ASSERT_TRUE(tuned.recovery_time_s.has_value());
   ASSERT_TRUE(pid.recovery_time_s.has_value());
-  EXPECT_LT(*tuned.recovery_time_s, kRecoveryRatioLimit * *pid.recovery_time_s);
+  EXPECT_LT(*tuned.recovery_time_s, *pid.recovery_time_s);
 }
 
 TEST(TunedComparison, TunedMpcBacksteppingBeatsTheCascadedPidOnThePaperHelix) {
   ExpectTunedBeatsBaseline("config/paper_helix.yaml");
+}
+
+TEST(TunedComparison, TunedMpcBacksteppingBeatsTheCascadedPidOnTheFullPlantInWind) {
+  ExpectTunedBeatsBaseline("config/xcell_full_wind.yaml");
 }
 
 }  // namespace
