@@ -3,16 +3,10 @@
 #include <cmath>
 
 #include "helitrack/math/rotation.hpp"
+#include "helitrack/math/validation.hpp"
 
 namespace helitrack {
 namespace {
-
-int RatioOrZero(double outer, double inner) {
-  if (!(inner > 0.0) || !(outer > 0.0)) return 0;
-  const double ratio = outer / inner;
-  const double rounded = std::round(ratio);
-  return std::abs(ratio - rounded) <= 1e-9 * rounded && rounded >= 1.0 ? static_cast<int>(rounded) : 0;
-}
 
 ControlStatus Worse(ControlStatus a, ControlStatus b) { return static_cast<int>(a) >= static_cast<int>(b) ? a : b; }
 
@@ -21,7 +15,7 @@ ControlStatus Worse(ControlStatus a, ControlStatus b) { return static_cast<int>(
 std::optional<std::string> ValidateMpcBacksteppingSettings(const MpcBacksteppingSettings& s) {
   if (!(s.inner_sample_time_s > 0.0)) return "controller.inner.sample_time_s must be positive";
   if (!(s.outer.sample_time_s > 0.0)) return "controller.outer.sample_time_s must be positive";
-  if (RatioOrZero(s.outer.sample_time_s, s.inner_sample_time_s) == 0)
+  if (IntegerPeriodRatio(s.outer.sample_time_s, s.inner_sample_time_s) == 0)
     return "controller.outer.sample_time_s (" + std::to_string(s.outer.sample_time_s) +
            ") must be an integer multiple of controller.inner.sample_time_s (" +
            std::to_string(s.inner_sample_time_s) + ")";
@@ -37,7 +31,8 @@ MpcBacksteppingController::MpcBacksteppingController(const HelicopterParameters&
       outer_(params, settings.outer),
       inner_(params, settings.inner),
       observer_(params, settings.disturbance_observer, settings.inner_sample_time_s),
-      inner_steps_per_outer_(std::max(1, RatioOrZero(settings.outer.sample_time_s, settings.inner_sample_time_s))) {
+      inner_steps_per_outer_(static_cast<int>(
+          std::max(1L, IntegerPeriodRatio(settings.outer.sample_time_s, settings.inner_sample_time_s)))) {
   Reset();
 }
 

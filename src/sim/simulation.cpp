@@ -4,25 +4,15 @@
 #include <cmath>
 
 #include "helitrack/math/rk4.hpp"
+#include "helitrack/math/validation.hpp"
 #include "helitrack/model/trim.hpp"
 
 namespace helitrack {
-namespace {
-
-// Number of plant steps per controller sample, or 0 when the ratio is not a whole number.
-long StepsPerSample(double controller_period_s, double plant_step_s) {
-  if (!(plant_step_s > 0.0) || !(controller_period_s > 0.0)) return 0;
-  const double ratio = controller_period_s / plant_step_s;
-  const double rounded = std::round(ratio);
-  return rounded >= 1.0 && std::abs(ratio - rounded) <= 1e-9 * rounded ? static_cast<long>(rounded) : 0;
-}
-
-}  // namespace
 
 std::optional<std::string> ValidateSimulationSettings(const SimulationSettings& s, double controller_period_s) {
   if (!(s.duration_s > 0.0)) return "duration_s must be positive, got " + std::to_string(s.duration_s);
   if (!(s.plant_step_s > 0.0)) return "plant.step_s must be positive, got " + std::to_string(s.plant_step_s);
-  if (StepsPerSample(controller_period_s, s.plant_step_s) == 0)
+  if (IntegerPeriodRatio(controller_period_s, s.plant_step_s) == 0)
     return "the controller period (" + std::to_string(controller_period_s) +
            " s) must be an integer multiple of plant.step_s (" + std::to_string(s.plant_step_s) + " s)";
   if (!s.initial_state.AllFinite()) return "initial_state must be finite";
@@ -33,7 +23,7 @@ std::optional<std::string> ValidateSimulationSettings(const SimulationSettings& 
   if (const auto error = ValidateFidelityParameters(s.plant.fidelity)) return "plant.dynamics." + *error;
   if (s.turbulence.enabled) {
     if (const auto error = ValidateDrydenTurbulenceOptions(s.turbulence.dryden)) return "wind.turbulence." + *error;
-    if (StepsPerSample(s.turbulence.dryden.sample_time_s, s.plant_step_s) == 0)
+    if (IntegerPeriodRatio(s.turbulence.dryden.sample_time_s, s.plant_step_s) == 0)
       return "wind.turbulence.sample_time_s must be an integer multiple of plant.step_s";
   }
   const bool drag_wind = (s.gust.enabled && s.gust.entry == WindEntry::kDrag) ||
@@ -68,7 +58,7 @@ SimulationResult Simulate(const HelicopterParameters& params, const SimulationSe
   const auto run_start = Clock::now();
   SimulationResult result;
   const double period = controller.SamplePeriod();
-  const long steps_per_sample = std::max(1L, StepsPerSample(period, s.plant_step_s));
+  const long steps_per_sample = std::max(1L, IntegerPeriodRatio(period, s.plant_step_s));
   const double h = period / static_cast<double>(steps_per_sample);
   const long samples = static_cast<long>(std::floor(s.duration_s / period + 1e-9)) + 1;
   result.samples.reserve(static_cast<std::size_t>(samples));

@@ -31,4 +31,13 @@ inline std::optional<std::string> CheckScalars(std::span<const ScalarRule> rules
   return std::nullopt;
 }
 
+/// How many times `short_period` fits into `long_period` when that is a whole number >= 1 (to 1e-9 relative),
+/// else 0: multi-rate loops need integer ratios of their periods.
+inline long IntegerPeriodRatio(double long_period, double short_period) {
+  if (!(short_period > 0.0) || !(long_period > 0.0)) return 0;
+  const double ratio = long_period / short_period;
+  const double rounded = std::round(ratio);
+  return rounded >= 1.0 && std::abs(ratio - rounded) <= 1e-9 * rounded ? static_cast<long>(rounded) : 0;
+}
+
 }  // namespace helitrack
