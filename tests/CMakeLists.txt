@@ -23,9 +23,15 @@ if(HELITRACK_ALLOC_TESTS)
 endif()
 
 # An outside project finds the installed package with find_package(helitrack) and links helitrack::helitrack.
+# In the sanitizer build the installed library is instrumented, so the consumer is built with the same flags.
+set(HELITRACK_CONSUMER_FLAGS "")
+if(HELITRACK_SANITIZE)
+  set(HELITRACK_CONSUMER_FLAGS "-fsanitize=address,undefined -fno-omit-frame-pointer")
+endif()
 add_test(NAME install_and_consume
          COMMAND ${CMAKE_COMMAND}
                  -DBUILD_DIR=${PROJECT_BINARY_DIR}
+                 "-DCONSUMER_FLAGS=${HELITRACK_CONSUMER_FLAGS}"
                  -DSOURCE_DIR=${CMAKE_CURRENT_SOURCE_DIR}/consumer
                  -DWORK_DIR=${PROJECT_BINARY_DIR}/consumer_check
                  -P ${CMAKE_CURRENT_SOURCE_DIR}/consumer/run_consumer.cmake)
