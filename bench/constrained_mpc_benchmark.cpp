@@ -42,7 +42,7 @@ struct Problem {
 };
 
 ConstrainedSubsystemMpc MakeSolver(const helitrack::OuterLoopMpcSettings& s) {
-  return ConstrainedSubsystemMpc(helitrack::HorizontalPredictionSpec(s),
+  return ConstrainedSubsystemMpc(helitrack::HorizontalPredictionSpec(s, helitrack::HelicopterParameters{}),
                                  helitrack::HorizontalErrorInputMatrix(kDt, kMassKg, 1.0), 200);
 }
 

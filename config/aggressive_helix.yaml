@@ -1,7 +1,7 @@
-# A faster, wider helix than Section V that drives the paper's (clip-after-solve) MPC into its tilt and thrust
-# limits: the scenario for the constrained MPC of issue #7 (docs/constrained-mpc.md).
-# Run: build/bin/helitrack run config/aggressive_helix.yaml --out results/aggressive_helix
-#      build/bin/helitrack run config/aggressive_helix.yaml --set controller.outer.constrained=true
+# A faster, wider helix than Section V that drives the paper's (clip-after-solve) MPC into its tilt limit: the
+# scenario for the constrained MPC of issue #7 (docs/constrained-mpc.md).
+# Run: build/bin/helitrack run config/aggressive_helix.yaml --out results/aggressive_helix           # clip after solve
+#      build/bin/helitrack run config/aggressive_helix.yaml --set controller.outer.constrained=true  # tilt disk in the QP
 name: aggressive_helix
 duration_s: 40.0
 vehicle:
@@ -31,3 +31,6 @@ controller:
   file: controllers/mpc_backstepping_paper.yaml
   outer:
     tilt_max_rad: 0.3      # tighter than the paper's 0.5 so that the tilt limit bites on the circle
+    # The LQR cost-to-go on the last predicted state: with the paper's 1 s horizon alone the plan is myopic and a
+    # constrained plan is no better than a clipped one (docs/constrained-mpc.md, "Terminal weight").
+    terminal_weight: lqr

@@ -21,7 +21,9 @@ outer:
   input_gain_source: current_measurement
   solver: scaled_gain
   tilt_max_rad: 0.5
-  constrained: true                     # box constraints inside the QP (exact box-QP solver, warm-started)
+  constrained: true                     # input constraints inside the QP (exact box-QP solver, warm-started)
+  tilt_constraint: box                  # the circumscribed square: 0.485 m peak after the gust on xcell_full_wind
+                                        # against 0.545 m with the exact disk (docs/constrained-mpc.md)
 inner:
   sample_time_s: 0.005                  # 200 Hz, 20 inner steps per outer step
   k_eta: [18.0, 34.0, 28.0]             # alpha^2 I / 4: critically damped at alpha / 2 = 10 rad/s

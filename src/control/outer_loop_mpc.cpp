@@ -4,14 +4,34 @@
 #include <cmath>
 #include <stdexcept>
 
+#include "helitrack/math/riccati.hpp"
+
 namespace helitrack {
 
 std::optional<std::string> ValidateOuterLoopMpcSettings(const OuterLoopMpcSettings& s) {
   if (!(std::isfinite(s.sample_time_s) && s.sample_time_s > 0.0)) {
     return "sample_time_s must be finite and > 0, got " + std::to_string(s.sample_time_s);
   }
-  if (const auto e = ValidatePredictionModelSpec(HeightPredictionSpec(s))) return "height: " + *e;
-  if (const auto e = ValidatePredictionModelSpec(HorizontalPredictionSpec(s))) return "horizontal: " + *e;
+  // The specs are checked without the terminal weight first (a bad horizon or weight is named as such), then the
+  // LQR terminal weight's Riccati equation, which has a solution for any vehicle iff every position weight is > 0
+  // (detectability of the double integrators; the input gain's scale does not matter).
+  OuterLoopMpcSettings paper_terminal = s;
+  paper_terminal.terminal_weight = TerminalWeight::kNone;
+  const HelicopterParameters any_vehicle;
+  if (const auto e = ValidatePredictionModelSpec(HeightPredictionSpec(paper_terminal, any_vehicle))) {
+    return "height: " + *e;
+  }
+  if (const auto e = ValidatePredictionModelSpec(HorizontalPredictionSpec(paper_terminal, any_vehicle))) {
+    return "horizontal: " + *e;
+  }
+  if (s.terminal_weight == TerminalWeight::kLqr) {
+    try {
+      HeightPredictionSpec(s, any_vehicle);
+      HorizontalPredictionSpec(s, any_vehicle);
+    } catch (const std::invalid_argument& e) {
+      return std::string("terminal_weight: lqr needs a position weight > 0 in both subsystems (") + e.what() + ")";
+    }
+  }
   if (!(s.tilt_max_rad > 0.0 && s.tilt_max_rad < 0.5 * kPi)) {
     return "tilt_max_rad must be in (0, pi/2), got " + std::to_string(s.tilt_max_rad);
   }
@@ -23,6 +43,9 @@ std::optional<std::string> ValidateOuterLoopMpcSettings(const OuterLoopMpcSettin
   }
   if (s.qp_max_iterations < 1) {
     return "qp_max_iterations must be >= 1, got " + std::to_string(s.qp_max_iterations);
+  }
+  if (s.qp_max_disk_passes < 1) {
+    return "qp_max_disk_passes must be >= 1, got " + std::to_string(s.qp_max_disk_passes);
   }
   return std::nullopt;
 }
@@ -65,7 +88,16 @@ Eigen::Matrix<double, 4, 2> HorizontalErrorInputMatrix(double dt, double mass_kg
   return b;
 }
 
-PredictionModelSpec HeightPredictionSpec(const OuterLoopMpcSettings& s) {
+namespace {
+// P of the DARE for the subsystem's (A, B at hover, diag(q), r I): the cost-to-go of the infinite-horizon LQR.
+Eigen::MatrixXd LqrTerminalWeight(const PredictionModelSpec& spec, const Eigen::MatrixXd& hover_input_gain) {
+  const Eigen::MatrixXd q = spec.state_weight.asDiagonal();
+  const Eigen::MatrixXd r = spec.input_weight * Eigen::MatrixXd::Identity(spec.num_inputs, spec.num_inputs);
+  return SolveDiscreteRiccati(spec.state_matrix, hover_input_gain, q, r).cost_to_go;
+}
+}  // namespace
+
+PredictionModelSpec HeightPredictionSpec(const OuterLoopMpcSettings& s, const HelicopterParameters& params) {
   PredictionModelSpec spec;
   spec.state_matrix = HeightErrorStateMatrix(s.sample_time_s);
   spec.num_inputs = 1;
@@ -74,10 +106,14 @@ PredictionModelSpec HeightPredictionSpec(const OuterLoopMpcSettings& s) {
   spec.beyond_control_horizon = s.beyond_control_horizon;
   spec.state_weight = s.height.state_weight;
   spec.input_weight = s.height.input_weight;
+  if (s.terminal_weight == TerminalWeight::kLqr) {
+    spec.terminal_state_weight =
+        LqrTerminalWeight(spec, HeightErrorInputMatrix(s.sample_time_s, params.mass_kg, 1.0));  // c_theta c_phi = 1
+  }
   return spec;
 }
 
-PredictionModelSpec HorizontalPredictionSpec(const OuterLoopMpcSettings& s) {
+PredictionModelSpec HorizontalPredictionSpec(const OuterLoopMpcSettings& s, const HelicopterParameters& params) {
   PredictionModelSpec spec;
   spec.state_matrix = HorizontalErrorStateMatrix(s.sample_time_s);
   spec.num_inputs = 2;
@@ -86,6 +122,10 @@ PredictionModelSpec HorizontalPredictionSpec(const OuterLoopMpcSettings& s) {
   spec.beyond_control_horizon = s.beyond_control_horizon;
   spec.state_weight = s.horizontal.state_weight;
   spec.input_weight = s.horizontal.input_weight;
+  if (s.terminal_weight == TerminalWeight::kLqr) {
+    spec.terminal_state_weight =
+        LqrTerminalWeight(spec, HorizontalErrorInputMatrix(s.sample_time_s, params.mass_kg, params.WeightN()));
+  }
   return spec;
 }
 
@@ -115,32 +155,39 @@ Vec2 DesiredRollPitch(const Vec2& f, double yaw_rad) noexcept {
 
 struct OuterLoopMpc::Impl {
   Impl(const HelicopterParameters& params, const OuterLoopMpcSettings& s)
-      : height(HeightPredictionSpec(s)),
-        horizontal(HorizontalPredictionSpec(s)),
-        height_fast(
-            UnitGainModel(HeightPredictionSpec(s), HeightErrorInputMatrix(s.sample_time_s, params.mass_kg, 1.0))),
-        x_fast(UnitGainModel(ChannelSpec(s, 0), HeightErrorInputMatrix(s.sample_time_s, params.mass_kg, 1.0))),
-        y_fast(UnitGainModel(ChannelSpec(s, 2), HeightErrorInputMatrix(s.sample_time_s, params.mass_kg, 1.0))),
+      : height(HeightPredictionSpec(s, params)),
+        horizontal(HorizontalPredictionSpec(s, params)),
+        height_fast(UnitGainModel(HeightPredictionSpec(s, params),
+                                  HeightErrorInputMatrix(s.sample_time_s, params.mass_kg, 1.0))),
+        x_fast(UnitGainModel(ChannelSpec(HorizontalPredictionSpec(s, params), 0),
+                             HeightErrorInputMatrix(s.sample_time_s, params.mass_kg, 1.0))),
+        y_fast(UnitGainModel(ChannelSpec(HorizontalPredictionSpec(s, params), 2),
+                             HeightErrorInputMatrix(s.sample_time_s, params.mass_kg, 1.0))),
         height_moves(height.num_moves()),
         horizontal_moves(horizontal.num_moves()),
         equal_channels(s.horizontal.state_weight.head<2>() == s.horizontal.state_weight.tail<2>()),
         sin_tilt_max(std::sin(s.tilt_max_rad)) {
     if (s.constrained) {
-      height_qp = std::make_unique<ConstrainedSubsystemMpc>(
-          HeightPredictionSpec(s), HeightErrorInputMatrix(s.sample_time_s, params.mass_kg, 1.0), s.qp_max_iterations);
+      height_qp = std::make_unique<ConstrainedSubsystemMpc>(HeightPredictionSpec(s, params),
+                                                            HeightErrorInputMatrix(s.sample_time_s, params.mass_kg, 1.0),
+                                                            s.qp_max_iterations);
       horizontal_qp = std::make_unique<ConstrainedSubsystemMpc>(
-          HorizontalPredictionSpec(s), HorizontalErrorInputMatrix(s.sample_time_s, params.mass_kg, 1.0),
+          HorizontalPredictionSpec(s, params), HorizontalErrorInputMatrix(s.sample_time_s, params.mass_kg, 1.0),
           s.qp_max_iterations);
     }
   }
 
   // One horizontal channel, (x, u) or (y, v): with Q diagonal and R = r I the 4-state problem of eqs (22)-(23)
   // separates into two double integrators with input gain -Delta t T_M / m, the same form as the height subsystem.
-  static PredictionModelSpec ChannelSpec(const OuterLoopMpcSettings& s, int first_state) {
-    PredictionModelSpec spec = HorizontalPredictionSpec(s);
-    spec.state_matrix = HeightErrorStateMatrix(s.sample_time_s);
+  // The terminal weight of the decoupled 4-state problem is block diagonal: its channel block serves the channel.
+  static PredictionModelSpec ChannelSpec(const PredictionModelSpec& horizontal_spec, int first_state) {
+    PredictionModelSpec spec = horizontal_spec;
+    spec.state_matrix = horizontal_spec.state_matrix.block(first_state, first_state, 2, 2);
     spec.num_inputs = 1;
-    spec.state_weight = s.horizontal.state_weight.segment<2>(first_state);
+    spec.state_weight = horizontal_spec.state_weight.segment<2>(first_state);
+    if (spec.terminal_state_weight.size() != 0) {
+      spec.terminal_state_weight = horizontal_spec.terminal_state_weight.block(first_state, first_state, 2, 2).eval();
+    }
     return spec;
   }
 
@@ -288,22 +335,30 @@ ControlStatus OuterLoopMpc::Update(const TranslationalMeasurement& measurement, 
     thrust = clip_thrust(ff.thrust_n + thrust_deviation);  // eq (27); the clip only absorbs rounding here
 
     const Vec2 unit_box(w.sin_tilt_max, w.sin_tilt_max);
+    const bool disk = s.tilt_constraint == TiltConstraint::kDisk;
+    // Move i's reference force direction F_r: as a disk centre (kDisk) or as the shift of the square (kBox).
+    const auto set_tilt_bound = [&](int i, const Vec2& reference_direction) {
+      if (disk) {
+        xyq.SetMoveReference(i, reference_direction);
+      } else {
+        xyq.SetMoveBounds(i, Vec2(-unit_box - reference_direction), Vec2(unit_box - reference_direction));
+      }
+    };
     if (by_reference) {
       for (int i = 0; i < xyq.model().cost_horizon(); ++i) {
         const ReferenceInputs ff_i = ComputeReferenceInputs(params_, reference.acceleration_ned_mps2 +
                                                                          (i * dt) * reference.jerk_ned_mps3);
         xyq.model().SetInputGain(i, HorizontalErrorInputMatrix(dt, mass, ff_i.thrust_n));
-        if (i < xyq.model().control_horizon()) {
-          xyq.SetMoveBounds(i, Vec2(-unit_box - ff_i.force_direction), Vec2(unit_box - ff_i.force_direction));
-        }
+        if (i < xyq.model().control_horizon()) set_tilt_bound(i, ff_i.force_direction);
       }
       xyq.SetProblemFromModel(xi_xy);
     } else {
-      const Vec2 lo = -unit_box - ff.force_direction, hi = unit_box - ff.force_direction;
-      for (int i = 0; i < xyq.model().control_horizon(); ++i) xyq.SetMoveBounds(i, lo, hi);
+      for (int i = 0; i < xyq.model().control_horizon(); ++i) set_tilt_bound(i, ff.force_direction);
       xyq.SetScaledProblem(thrust, xi_xy);
     }
-    qp_status = WorseQp(qp_status, xyq.Solve(s.qp_warm_start));
+    const BoxQpStatus xy_status = disk ? xyq.SolveDisk(w.sin_tilt_max, s.qp_warm_start, s.qp_max_disk_passes)
+                                       : xyq.Solve(s.qp_warm_start);
+    qp_status = WorseQp(qp_status, xy_status);
     force_deviation = xyq.moves().head<2>();
     tilt_bound_active = xyq.FirstMoveAtBound();
   } else if (s.input_gain_source == InputGainSource::kReference) {

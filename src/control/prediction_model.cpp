@@ -1,6 +1,7 @@
 #include "helitrack/control/prediction_model.hpp"
 
 #include <Eigen/Eigenvalues>
+#include <algorithm>
 #include <cmath>
 #include <stdexcept>
 
@@ -26,6 +27,24 @@ std::optional<std::string> ValidatePredictionModelSpec(const PredictionModelSpec
     if (!(std::isfinite(spec.state_weight(i)) && spec.state_weight(i) >= 0.0)) {
       return "state_weight(" + std::to_string(i) + ") must be finite and >= 0, got " +
              std::to_string(spec.state_weight(i));
+    }
+  }
+  const Eigen::MatrixXd& qn = spec.terminal_state_weight;
+  if (qn.size() != 0) {
+    if (qn.rows() != n || qn.cols() != n) {
+      return "terminal_state_weight must be " + std::to_string(n) + "x" + std::to_string(n) + " or empty, got " +
+             std::to_string(qn.rows()) + "x" + std::to_string(qn.cols());
+    }
+    if (!qn.allFinite()) return std::string("terminal_state_weight must be finite");
+    const double scale = std::max(1.0, qn.cwiseAbs().maxCoeff());
+    if ((qn - qn.transpose()).cwiseAbs().maxCoeff() > 1e-12 * scale) {
+      return std::string("terminal_state_weight must be symmetric");
+    }
+    const double min_eigenvalue =
+        Eigen::SelfAdjointEigenSolver<Eigen::MatrixXd>(qn, Eigen::EigenvaluesOnly).eigenvalues()(0);
+    if (min_eigenvalue < -1e-12 * scale) {
+      return "terminal_state_weight must be positive semidefinite, smallest eigenvalue " +
+             std::to_string(min_eigenvalue);
     }
   }
   // r > 0 keeps S = H'QH + r I positive definite for every input gain, including a zero one.
@@ -55,9 +74,13 @@ PredictionModel::PredictionModel(const PredictionModelSpec& spec_in)
       h_(Eigen::MatrixXd::Zero(n2_ * n_, nf_ * m_)),
       qh_(n2_ * n_, nf_ * m_),
       hessian_(nf_ * m_, nf_ * m_),
+      qn_(spec_in.terminal_state_weight.size() != 0 ? spec_in.terminal_state_weight
+                                                     : Eigen::MatrixXd(spec_in.state_weight.asDiagonal())),
       q_(spec_in.state_weight.replicate(n2_, 1)),
       predicted_(n2_ * n_),
       f_(nf_ * m_),
+      terminal_work_(n_),
+      has_terminal_(spec_in.terminal_state_weight.size() != 0),
       ldlt_(nf_ * m_) {
   // P of eq (25): block i is A^{i+1}; A does not change, so P is built once.
   p_.topRows(n_) = a_;
@@ -88,14 +111,27 @@ void PredictionModel::Update() noexcept {
     if (j >= 0) h_.block(i * n_, j * m_, n_, m_) += b_.middleRows(i * n_, n_);
   }
   qh_.noalias() = q_.asDiagonal() * h_;
+  if (has_terminal_) qh_.bottomRows(n_).noalias() = qn_ * h_.bottomRows(n_);
   hessian_.noalias() = h_.transpose() * qh_;
   hessian_.diagonal().array() += r_;
   ldlt_.compute(hessian_);
 }
 
+void PredictionModel::WeightPredicted() noexcept {
+  if (has_terminal_) terminal_work_.noalias() = qn_ * predicted_.tail(n_);
+  predicted_.array() *= q_.array();
+  if (has_terminal_) predicted_.tail(n_) = terminal_work_;
+}
+
+Eigen::MatrixXd PredictionModel::WeightStates(const Eigen::MatrixXd& stacked) const {
+  Eigen::MatrixXd out = q_.asDiagonal() * stacked;
+  if (has_terminal_) out.bottomRows(n_) = qn_ * stacked.bottomRows(n_);
+  return out;
+}
+
 void PredictionModel::LinearTerm(const Eigen::Ref<const Eigen::VectorXd>& x0, Eigen::Ref<Eigen::VectorXd> f) noexcept {
   predicted_.noalias() = p_ * x0;
-  predicted_.array() *= q_.array();
+  WeightPredicted();
   f.noalias() = h_.transpose() * predicted_;
 }
 
@@ -104,7 +140,7 @@ void PredictionModel::LinearTerm(const Eigen::Ref<const Eigen::VectorXd>& x0,
                                  const Eigen::Ref<const Eigen::VectorXd>& ur, Eigen::Ref<Eigen::VectorXd> f) noexcept {
   predicted_.noalias() = p_ * x0;
   predicted_ -= xr;
-  predicted_.array() *= q_.array();
+  WeightPredicted();
   f.noalias() = h_.transpose() * predicted_;
   f -= r_ * ur;
 }
@@ -126,7 +162,7 @@ double PredictionModel::Cost(const Eigen::VectorXd& x0, const Eigen::VectorXd& m
                              const Eigen::VectorXd& ur) const {
   const Eigen::VectorXd state_error = p_ * x0 + h_ * moves - xr;
   const Eigen::VectorXd move_error = moves - ur;
-  return state_error.dot(q_.cwiseProduct(state_error)) + r_ * move_error.squaredNorm();
+  return state_error.dot(WeightStates(state_error).col(0)) + r_ * move_error.squaredNorm();
 }
 
 ScaledGainMpc::ScaledGainMpc(const PredictionModel& unit_model)
@@ -135,7 +171,7 @@ ScaledGainMpc::ScaledGainMpc(const PredictionModel& unit_model)
       moves_(unit_model.num_moves()),
       r_(unit_model.input_weight()) {
   const Eigen::MatrixXd& h0 = unit_model.H();
-  const Eigen::MatrixXd qh0 = unit_model.stacked_state_weight().asDiagonal() * h0;
+  const Eigen::MatrixXd qh0 = unit_model.WeightStates(h0);
   const Eigen::MatrixXd h0_q_h0 = h0.transpose() * qh0;  // = S - r I, symmetric positive semidefinite
   const Eigen::SelfAdjointEigenSolver<Eigen::MatrixXd> eig(h0_q_h0);
   eigenvalues_ = eig.eigenvalues();

@@ -83,6 +83,8 @@ void ReadOuter(ConfigReader r, OuterLoopMpcSettings* o) {
   r.ReadEnum("beyond_control_horizon", &o->beyond_control_horizon,
              {{"hold_last_move", BeyondControlHorizon::kHoldLastMove},
               {"zero_deviation", BeyondControlHorizon::kZeroDeviation}});
+  r.ReadEnum("terminal_weight", &o->terminal_weight,
+             {{"none", TerminalWeight::kNone}, {"lqr", TerminalWeight::kLqr}});
   r.ReadEnum("input_gain_source", &o->input_gain_source,
              {{"current_measurement", InputGainSource::kCurrentMeasurement},
               {"reference", InputGainSource::kReference}});
@@ -94,6 +96,8 @@ void ReadOuter(ConfigReader r, OuterLoopMpcSettings* o) {
   r.Read("constrained", &o->constrained);  // issue #7, docs/constrained-mpc.md
   r.Read("qp_max_iterations", &o->qp_max_iterations);
   r.Read("qp_warm_start", &o->qp_warm_start);
+  r.ReadEnum("tilt_constraint", &o->tilt_constraint, {{"disk", TiltConstraint::kDisk}, {"box", TiltConstraint::kBox}});
+  r.Read("qp_max_disk_passes", &o->qp_max_disk_passes);
   if (!(o->tilt_max_rad > 0.0 && o->tilt_max_rad < 0.5 * kPi))
     throw ConfigError(r.Path("tilt_max_rad") + " must be in (0, pi/2)");
   if (!(o->thrust_min_n >= 0.0 && o->thrust_max_n > o->thrust_min_n))

@@ -62,25 +62,28 @@ TEST(OuterLoopMpcAllocation, UpdateAllocatesNothing) {
 class PredictionModelAllocation : public ::testing::TestWithParam<int> {};
 
 TEST_P(PredictionModelAllocation, GainUpdateAndSolveAllocateNothing) {
-  OuterLoopMpcSettings settings;
-  settings.horizontal.cost_horizon = GetParam();
-  settings.horizontal.control_horizon = GetParam() * 3 / 5;
-  PredictionModel model(HorizontalPredictionSpec(settings));
-  Eigen::VectorXd moves(model.num_moves()), f(model.num_moves());
-  const Eigen::Vector4d x0(1.0, -0.5, 0.3, 0.2);
-  model.SetConstantInputGain(HorizontalErrorInputMatrix(0.1, 8.2, 80.0));
-  model.Update();
-  model.Solve(x0, moves);  // warm-up
-  test::AllocationScope scope;
-  for (int k = 0; k < 50; ++k) {
-    for (int i = 0; i < model.cost_horizon(); ++i) {
-      model.SetInputGain(i, HorizontalErrorInputMatrix(0.1, 8.2, 70.0 + k + i));
-    }
+  for (const TerminalWeight terminal : {TerminalWeight::kNone, TerminalWeight::kLqr}) {
+    OuterLoopMpcSettings settings;
+    settings.horizontal.cost_horizon = GetParam();
+    settings.horizontal.control_horizon = GetParam() * 3 / 5;
+    settings.terminal_weight = terminal;
+    PredictionModel model(HorizontalPredictionSpec(settings, HelicopterParameters{}));
+    Eigen::VectorXd moves(model.num_moves()), f(model.num_moves());
+    const Eigen::Vector4d x0(1.0, -0.5, 0.3, 0.2);
+    model.SetConstantInputGain(HorizontalErrorInputMatrix(0.1, 8.2, 80.0));
     model.Update();
-    model.LinearTerm(x0, f);
-    model.Solve(x0, moves);
+    model.Solve(x0, moves);  // warm-up
+    test::AllocationScope scope;
+    for (int k = 0; k < 50; ++k) {
+      for (int i = 0; i < model.cost_horizon(); ++i) {
+        model.SetInputGain(i, HorizontalErrorInputMatrix(0.1, 8.2, 70.0 + k + i));
+      }
+      model.Update();
+      model.LinearTerm(x0, f);
+      model.Solve(x0, moves);
+    }
+    EXPECT_EQ(scope.Allocations(), 0u);
   }
-  EXPECT_EQ(scope.Allocations(), 0u);
 }
 
 INSTANTIATE_TEST_SUITE_P(Horizons, PredictionModelAllocation, ::testing::Values(10, 40));

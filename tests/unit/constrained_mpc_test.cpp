@@ -5,11 +5,14 @@
 #include <gtest/gtest.h>
 
 #include <Eigen/Cholesky>
+#include <Eigen/Eigenvalues>
 #include <algorithm>
 #include <cmath>
 #include <cstdio>
 #include <limits>
 #include <random>
+#include <string>
+#include <tuple>
 #include <vector>
 
 #include "helitrack/control/constrained_mpc.hpp"
@@ -25,6 +28,8 @@ namespace {
 constexpr double kSolutionTolerance = 1e-9;    // relative, against the oracles and the closed form
 constexpr double kKktTolerance = 1e-9;         // relative to the gradient's scale
 constexpr double kBoundTolerance = 1e-12;      // slack on "inside the box" for commands after the sum T_r + T~
+// The projected-gradient oracle after 20,000 steps (linear convergence with restarts; its own error dominates).
+constexpr double kIndependentSolverTolerance = 1e-6;
 
 // S and f of eq (24) from the textbook prediction path (PredictionModel::Update with B(k+i|k) set here), and the
 // bounds from the reference inputs: independent of the scaled rebuild s^2 H0'QH0 used by the controller.
@@ -35,7 +40,7 @@ struct OracleQp {
 
 OracleQp HeightOracle(const OuterLoopMpcSettings& s, const HelicopterParameters& p, const Eigen::Vector2d& x0,
                       double cos_theta_cos_phi, double thrust_reference_n) {
-  PredictionModel model(HeightPredictionSpec(s));
+  PredictionModel model(HeightPredictionSpec(s, p));
   model.SetConstantInputGain(HeightErrorInputMatrix(s.sample_time_s, p.mass_kg, cos_theta_cos_phi));
   model.Update();
   OracleQp q{model.Hessian(), Eigen::VectorXd(model.num_moves()), Eigen::VectorXd(model.num_moves()),
@@ -48,7 +53,7 @@ OracleQp HeightOracle(const OuterLoopMpcSettings& s, const HelicopterParameters&
 
 OracleQp HorizontalOracle(const OuterLoopMpcSettings& s, const HelicopterParameters& p, const Eigen::Vector4d& x0,
                           double thrust_n, const Vec2& force_reference) {
-  PredictionModel model(HorizontalPredictionSpec(s));
+  PredictionModel model(HorizontalPredictionSpec(s, p));
   model.SetConstantInputGain(HorizontalErrorInputMatrix(s.sample_time_s, p.mass_kg, thrust_n));
   model.Update();
   OracleQp q{model.Hessian(), Eigen::VectorXd(model.num_moves()), Eigen::VectorXd(model.num_moves()),
@@ -130,25 +135,81 @@ int ActiveCount(const OracleQp& q, const Eigen::VectorXd& u) {
   return k;
 }
 
-OuterLoopMpcSettings ConstrainedSettings() {
+OuterLoopMpcSettings ConstrainedSettings(TiltConstraint tilt = TiltConstraint::kDisk) {
   OuterLoopMpcSettings s;
   s.constrained = true;
   s.tilt_max_rad = 0.3;
+  s.tilt_constraint = tilt;
   return s;
 }
 
-TEST(ConstrainedMpc, SubsystemQpsMatchBruteForceAndSatisfyKktAtRandomStates) {
+// KKT of min 1/2 u'Su + f'u subject to |r_j + u_j| <= rho for every move j (m = 2), from the oracle's S and f:
+// feasibility; a move inside the disk has zero gradient; a move on the circle has grad_j = -lambda W_j with
+// lambda >= 0 (W_j = r_j + u_j): no tangential component and a non-positive radial one. Worst violation, scaled.
+double DiskKktViolation(const OracleQp& q, const Vec2& reference, double radius, const Eigen::VectorXd& u) {
+  const Eigen::VectorXd grad = q.hessian * u + q.linear;
+  const double scale = 1.0 + q.linear.cwiseAbs().maxCoeff() + q.hessian.cwiseAbs().maxCoeff() * u.cwiseAbs().maxCoeff();
+  double worst = 0.0;
+  for (Eigen::Index j = 0; j < u.size() / 2; ++j) {
+    const Vec2 w = reference + u.segment<2>(2 * j);
+    const Vec2 g = grad.segment<2>(2 * j);
+    worst = std::max(worst, (w.norm() - radius) / radius);
+    if (w.norm() < radius * (1.0 - 1e-9)) {
+      worst = std::max(worst, g.cwiseAbs().maxCoeff() / scale);
+    } else {
+      const Vec2 radial = w / w.norm();
+      worst = std::max({worst, std::abs(radial.x() * g.y() - radial.y() * g.x()) / scale, radial.dot(g) / scale});
+    }
+  }
+  return worst;
+}
+
+// An independent solver for the disk problem: accelerated projected gradient (FISTA with adaptive restart, step
+// 1/L, L the largest eigenvalue of S) with the exact projection onto each move's disk.
+Eigen::VectorXd ProjectedGradientDiskMinimiser(const OracleQp& q, const Vec2& reference, double radius,
+                                               int iterations) {
+  const double lipschitz = Eigen::SelfAdjointEigenSolver<Eigen::MatrixXd>(q.hessian).eigenvalues().maxCoeff();
+  const auto project = [&](Eigen::VectorXd v) {
+    for (Eigen::Index j = 0; j < v.size() / 2; ++j) {
+      const Vec2 w = reference + v.segment<2>(2 * j);
+      if (w.norm() > radius) v.segment<2>(2 * j) = w * (radius / w.norm()) - reference;
+    }
+    return v;
+  };
+  Eigen::VectorXd x = project(Eigen::VectorXd::Zero(q.linear.size())), y = x;
+  double t = 1.0;
+  for (int k = 0; k < iterations; ++k) {
+    const Eigen::VectorXd next = project(y - (q.hessian * y + q.linear) / lipschitz);
+    if (Objective(q, next) > Objective(q, x)) {  // restart the momentum when the objective goes up
+      t = 1.0;
+      y = x;
+      continue;
+    }
+    const double t_next = 0.5 * (1.0 + std::sqrt(1.0 + 4.0 * t * t));
+    y = next + ((t - 1.0) / t_next) * (next - x);
+    x = next;
+    t = t_next;
+  }
+  return x;
+}
+
+class ConstrainedMpcTilt : public ::testing::TestWithParam<TiltConstraint> {};
+
+TEST_P(ConstrainedMpcTilt, SubsystemQpsMatchOraclesAndSatisfyKktAtRandomStates) {
   const HelicopterParameters params;
-  const OuterLoopMpcSettings settings = ConstrainedSettings();
+  const bool disk = GetParam() == TiltConstraint::kDisk;
+  const OuterLoopMpcSettings settings = ConstrainedSettings(GetParam());
+  const double radius = std::sin(settings.tilt_max_rad);
   for (const bool warm : {false, true}) {
     OuterLoopMpcSettings s = settings;
     s.qp_warm_start = warm;
     OuterLoopMpc mpc(params, s);
     std::mt19937_64 rng(2026);
     std::uniform_real_distribution<double> u(-1.0, 1.0);
-    double worst_height = 0.0, worst_kkt = 0.0;
-    int height_active = 0, horizontal_active = 0;
+    double worst_height = 0.0, worst_kkt = 0.0, worst_oracle = 0.0;
+    int height_active = 0, horizontal_active = 0, max_passes = 0;
     constexpr int kStates = 300;
+    constexpr int kOracleStates = 40;
     for (int k = 0; k < kStates; ++k) {
       ReferenceSample ref;
       ref.position_ned_m = test::RandomVec3(rng, -5.0, 5.0);
@@ -177,22 +238,47 @@ TEST(ConstrainedMpc, SubsystemQpsMatchBruteForceAndSatisfyKktAtRandomStates) {
       const OracleQp xq = HorizontalOracle(s, params, Eigen::Vector4d(dp.x(), dv.x(), dp.y(), dv.y()),
                                            cmd.thrust_main_n, ff.force_direction);
       const Eigen::VectorXd& xy_moves = mpc.horizontal_qp()->moves();
-      worst_kkt = std::max(worst_kkt, KktViolation(xq, xy_moves));
-      horizontal_active += ActiveCount(xq, xy_moves);
+      if (disk) {
+        worst_kkt = std::max(worst_kkt, DiskKktViolation(xq, ff.force_direction, radius, xy_moves));
+        max_passes = std::max(max_passes, mpc.horizontal_qp()->disk_passes());
+        for (int j = 0; j < mpc.horizontal_qp()->num_moves() / 2; ++j) {
+          horizontal_active += (ff.force_direction + xy_moves.segment<2>(2 * j)).norm() >= radius * (1.0 - 1e-9);
+        }
+        if (k < kOracleStates) {  // the independent solver is slow: a subset of the states
+          const Eigen::VectorXd oracle = ProjectedGradientDiskMinimiser(xq, ff.force_direction, radius, 20000);
+          worst_oracle = std::max(worst_oracle, (xy_moves - oracle).norm() / (1.0 + oracle.norm()));
+        }
+      } else {
+        worst_kkt = std::max(worst_kkt, KktViolation(xq, xy_moves));
+        horizontal_active += ActiveCount(xq, xy_moves);
+      }
       // The command is the first move, then the disk limit |F| <= sin(tilt_max) of the post-solve safety.
       const Vec2 first = ff.force_direction + xy_moves.head<2>();
       EXPECT_LT((cmd.force_direction - LimitTilt(first, s.tilt_max_rad, nullptr)).norm(), 1e-12);
     }
-    std::printf("[constrained_mpc] %s, %d random states: height vs brute force (NF = 3, 27 faces) worst %.2e, "
-                "%d active bounds; horizontal KKT worst %.2e, %d active bounds of %d\n",
-                warm ? "warm" : "cold", kStates, worst_height, height_active, worst_kkt, horizontal_active,
-                kStates * mpc.horizontal_qp()->num_moves());
+    std::printf("[constrained_mpc] %s %s, %d random states: height vs brute force (NF = 3, 27 faces) worst %.2e, "
+                "%d active bounds; horizontal KKT worst %.2e, %d active %s of %d",
+                disk ? "disk" : "box", warm ? "warm" : "cold", kStates, worst_height, height_active, worst_kkt,
+                horizontal_active, disk ? "moves on the circle" : "bounds",
+                kStates * mpc.horizontal_qp()->num_moves() / (disk ? 2 : 1));
+    if (disk) {
+      std::printf("; vs projected gradient (%d states) worst %.2e; passes at most %d", kOracleStates, worst_oracle,
+                  max_passes);
+      EXPECT_LT(worst_oracle, kIndependentSolverTolerance);
+    }
+    std::printf("\n");
     EXPECT_LT(worst_height, kSolutionTolerance);
     EXPECT_LT(worst_kkt, kKktTolerance);
     EXPECT_GT(height_active, kStates / 10);  // the random states do exercise the bounds
     EXPECT_GT(horizontal_active, kStates);
   }
 }
+
+INSTANTIATE_TEST_SUITE_P(BoxAndDisk, ConstrainedMpcTilt,
+                         ::testing::Values(TiltConstraint::kBox, TiltConstraint::kDisk),
+                         [](const ::testing::TestParamInfo<TiltConstraint>& info) {
+                           return info.param == TiltConstraint::kDisk ? std::string("Disk") : std::string("Box");
+                         });
 
 TEST(ConstrainedMpc, WithoutActiveBoundsEqualsTheUnconstrainedClosedForm) {
   const HelicopterParameters params;
@@ -248,18 +334,79 @@ TEST(ConstrainedMpc, ReferenceInputOutsideTheBoxKeepsTheShiftedBoxNonEmpty) {
 
 TEST(ConstrainedMpc, IterationCapGivesTheFeasibleIterateAndItsStatus) {
   const HelicopterParameters params;
-  OuterLoopMpcSettings s = ConstrainedSettings();
-  s.qp_max_iterations = 1;
-  s.qp_warm_start = false;
-  OuterLoopMpc mpc(params, s);
+  // Caps: one active-set iteration per box QP (box and disk), or one tangent pass of the disk solver.
+  for (const auto& [tilt, iterations, passes] :
+       {std::tuple{TiltConstraint::kBox, 1, 20}, std::tuple{TiltConstraint::kDisk, 1, 20},
+        std::tuple{TiltConstraint::kDisk, 100, 1}}) {
+    OuterLoopMpcSettings s = ConstrainedSettings(tilt);
+    s.qp_max_iterations = iterations;
+    s.qp_max_disk_passes = passes;
+    s.qp_warm_start = false;
+    OuterLoopMpc mpc(params, s);
+    ReferenceSample ref;
+    TranslationalMeasurement meas;
+    meas.position_ned_m = Vec3(8.0, -8.0, 6.0);  // far off: several bounds active, more than one iteration needed
+    OuterLoopCommand cmd;
+    EXPECT_EQ(mpc.Update(meas, ref, &cmd), ControlStatus::kSolverIterationLimit) << iterations << " " << passes;
+    EXPECT_GE(cmd.thrust_main_n, s.thrust_min_n);
+    EXPECT_LE(cmd.thrust_main_n, s.thrust_max_n);
+    EXPECT_LE(cmd.force_direction.norm(), std::sin(s.tilt_max_rad) + kBoundTolerance);
+    if (tilt == TiltConstraint::kDisk) {  // the capped plan is scaled onto the disk: every move feasible
+      const Eigen::VectorXd& moves = mpc.horizontal_qp()->moves();
+      for (Eigen::Index j = 0; j < moves.size() / 2; ++j) {
+        EXPECT_LE(moves.segment<2>(2 * j).norm(), std::sin(s.tilt_max_rad) * (1.0 + kBoundTolerance));
+      }
+    }
+  }
+}
+
+// The mechanism behind the terminal weight, without plant or inner-loop mismatch: the horizontal error model of
+// eqs (22)-(23) itself as the plant (the commanded force direction acts at once, T_M at its reference), from 3.5 m
+// and 3.5 m/s of error on a turn that needs |F_r| = 0.24 of the 0.296 available. The closed-loop cost is the sum
+// of the stage costs of eq (24) over 10 s. With the paper's 1 s horizon alone the plan is myopic: constraining it
+// buys nothing. With the LQR cost-to-go on the last state, or with a horizon longer than the saturation (3 s), the
+// constrained MPC is the better controller.
+TEST(ConstrainedMpc, OnTheErrorModelTheTerminalWeightMakesTheConstrainedMpcBeatClipping) {
+  const HelicopterParameters params;
   ReferenceSample ref;
-  TranslationalMeasurement meas;
-  meas.position_ned_m = Vec3(8.0, -8.0, 6.0);  // far off: several bounds active, more than one iteration needed
-  OuterLoopCommand cmd;
-  EXPECT_EQ(mpc.Update(meas, ref, &cmd), ControlStatus::kSolverIterationLimit);
-  EXPECT_GE(cmd.thrust_main_n, s.thrust_min_n);
-  EXPECT_LE(cmd.thrust_main_n, s.thrust_max_n);
-  EXPECT_LE(cmd.force_direction.norm(), std::sin(s.tilt_max_rad) + kBoundTolerance);
+  ref.acceleration_ned_mps2 = Vec3(-2.45, 0.0, 0.0);  // the aggressive helix's centripetal acceleration
+  const ReferenceInputs ff = ComputeReferenceInputs(params, ref.acceleration_ned_mps2);
+  const auto closed_loop_cost = [&](TerminalWeight terminal, bool constrained, int horizon = 10) {
+    OuterLoopMpcSettings s = ConstrainedSettings(TiltConstraint::kDisk);
+    s.constrained = constrained;
+    s.terminal_weight = terminal;
+    s.horizontal.cost_horizon = horizon;
+    s.horizontal.control_horizon = horizon * 6 / 10;
+    OuterLoopMpc mpc(params, s);
+    Eigen::Vector4d e(-3.5, 0.0, 0.0, -3.5);  // (x, u, y, v) errors
+    const Eigen::Matrix4d a = HorizontalErrorStateMatrix(s.sample_time_s);
+    const Eigen::Matrix<double, 4, 2> b = HorizontalErrorInputMatrix(s.sample_time_s, params.mass_kg, ff.thrust_n);
+    double cost = 0.0;
+    for (int k = 0; k < 100; ++k) {
+      TranslationalMeasurement meas;
+      meas.position_ned_m = Vec3(e(0), e(2), 0.0);
+      meas.velocity_ned_mps = Vec3(e(1), e(3), 0.0);
+      OuterLoopCommand cmd;
+      EXPECT_TRUE(IsUsable(mpc.Update(meas, ref, &cmd)));
+      EXPECT_LE(cmd.force_direction.norm(), std::sin(s.tilt_max_rad) + kBoundTolerance);
+      const Vec2 deviation = cmd.force_direction - ff.force_direction;
+      cost += e.dot(s.horizontal.state_weight.cwiseProduct(e)) + s.horizontal.input_weight * deviation.squaredNorm();
+      e = a * e + b * deviation;
+    }
+    return cost;
+  };
+  const double none_clip = closed_loop_cost(TerminalWeight::kNone, false);
+  const double none_qp = closed_loop_cost(TerminalWeight::kNone, true);
+  const double lqr_clip = closed_loop_cost(TerminalWeight::kLqr, false);
+  const double lqr_qp = closed_loop_cost(TerminalWeight::kLqr, true);
+  const double long_clip = closed_loop_cost(TerminalWeight::kNone, false, 30);
+  const double long_qp = closed_loop_cost(TerminalWeight::kNone, true, 30);
+  std::printf("[constrained_mpc] error model as the plant, closed-loop cost over 10 s: paper (N2 = 10, NF = 6): clip "
+              "%.1f, constrained %.1f; with the LQR terminal weight: clip %.1f, constrained %.1f; N2 = 30, NF = 18: "
+              "clip %.1f, constrained %.1f\n", none_clip, none_qp, lqr_clip, lqr_qp, long_clip, long_qp);
+  EXPECT_LT(lqr_qp, lqr_clip);
+  EXPECT_LT(lqr_qp, none_qp);
+  EXPECT_LT(long_qp, long_clip);
 }
 
 // A closed-loop run with the outer command of every controller step recorded.
@@ -293,11 +440,15 @@ struct RunSummary {
   std::vector<ReferenceSample> references;
 };
 
-RunSummary RunAggressiveHelix(bool constrained) {
-  const io::Scenario sc = io::LoadScenario(test::SourcePath("config/aggressive_helix.yaml"),
-                                           {{std::string("controller.outer.constrained=") +
-                                             (constrained ? "true" : "false")},
-                                            ""});
+// config/aggressive_helix.yaml (LQR terminal weight, tilt 0.3) with the given overrides of controller.outer.
+io::Scenario AggressiveHelix(const std::vector<std::string>& outer_overrides) {
+  std::vector<std::string> sets;
+  for (const std::string& o : outer_overrides) sets.push_back("controller.outer." + o);
+  return io::LoadScenario(test::SourcePath("config/aggressive_helix.yaml"), {sets, ""});
+}
+
+RunSummary RunAggressiveHelix(const std::vector<std::string>& outer_overrides) {
+  const io::Scenario sc = AggressiveHelix(outer_overrides);
   const MpcBacksteppingSettings& ms = sc.controller.mpc_backstepping;
   const OuterLoopMpcSettings& o = ms.outer;
   RecordingController controller(sc.vehicle, ms);
@@ -341,38 +492,54 @@ RunSummary RunAggressiveHelix(bool constrained) {
   return r;
 }
 
-TEST(ConstrainedMpc, AggressiveHelixStaysInsideTheBoundsWithBoundedError) {
-  const RunSummary clip = RunAggressiveHelix(false);
-  const RunSummary qp = RunAggressiveHelix(true);
-  for (const auto& [name, r] : {std::pair<const char*, const RunSummary&>{"clip-after-solve", clip},
-                                std::pair<const char*, const RunSummary&>{"constrained", qp}}) {
+TEST(ConstrainedMpc, AggressiveHelixStaysInsideTheBoundsAndCostsLessThanClipAfterSolve) {
+  struct Variant {
+    const char* name;
+    std::vector<std::string> overrides;
+  };
+  const std::vector<Variant> variants = {
+      {"clip-after-solve", {"constrained=false"}},
+      {"constrained, tilt disk", {"constrained=true", "tilt_constraint=disk"}},
+      {"constrained, tilt box", {"constrained=true", "tilt_constraint=box"}},
+      {"paper weights (no terminal), clip-after-solve", {"constrained=false", "terminal_weight=none"}},
+      {"paper weights (no terminal), constrained disk", {"constrained=true", "terminal_weight=none"}},
+  };
+  std::vector<RunSummary> runs;
+  for (const Variant& v : variants) {
+    runs.push_back(RunAggressiveHelix(v.overrides));
+    const RunSummary& r = runs.back();
     std::printf("[constrained_mpc] aggressive_helix %s: stage cost %.1f, saturated MPC samples %d (thrust %d, tilt "
                 "%d), max |e| after 10 s %.3f m, rms |e| last 10 s %.4f m, worst bound excess %.1e\n",
-                name, r.stage_cost, r.saturated_samples, r.thrust_at_limit, r.tilt_at_limit, r.max_error_after_10s_m,
+                v.name, r.stage_cost, r.saturated_samples, r.thrust_at_limit, r.tilt_at_limit, r.max_error_after_10s_m,
                 r.rms_error_last_10s_m, r.worst_bound_excess);
   }
+  const RunSummary &clip = runs[0], &disk = runs[1], &box = runs[2];
   EXPECT_GT(clip.saturated_samples, 10);  // the scenario does drive the paper's MPC into its limits
-  EXPECT_LE(qp.worst_bound_excess, kBoundTolerance);
-  EXPECT_LT(qp.max_error_after_10s_m, 1.0);
-  EXPECT_LT(qp.rms_error_last_10s_m, 0.25);
-  // The closed-loop stage cost is printed, not asserted: on this scenario the constrained MPC's is higher than
-  // clip-after-solve's (docs/constrained-mpc.md). What optimality does guarantee, the predicted cost per sample,
-  // is asserted in WarmStartGivesTheSameAnswersInFewerIterations.
+  for (const RunSummary* r : {&disk, &box}) {
+    EXPECT_LE(r->worst_bound_excess, kBoundTolerance);
+    EXPECT_LT(r->max_error_after_10s_m, 1.0);
+    EXPECT_LT(r->rms_error_last_10s_m, 0.25);
+  }
+  // The criterion, with the same MPC (weights, horizons, terminal weight) in both runs.
+  EXPECT_LT(disk.stage_cost, clip.stage_cost);
+  // The exact tilt constraint is worth having: the circumscribed box is worse than the disk.
+  EXPECT_LT(disk.stage_cost, box.stage_cost);
 }
 
-TEST(ConstrainedMpc, WarmStartGivesTheSameAnswersInFewerIterations) {
-  const RunSummary run = RunAggressiveHelix(true);
+TEST_P(ConstrainedMpcTilt, WarmStartGivesTheSameAnswersInFewerIterations) {
+  const bool disk = GetParam() == TiltConstraint::kDisk;
+  const std::string tilt = std::string("tilt_constraint=") + (disk ? "disk" : "box");
+  const RunSummary run = RunAggressiveHelix({"constrained=true", tilt});
   const HelicopterParameters params = io::LoadScenario(test::SourcePath("config/aggressive_helix.yaml")).vehicle;
-  OuterLoopMpcSettings s =
-      io::LoadScenario(test::SourcePath("config/aggressive_helix.yaml"), {{"controller.outer.constrained=true"}, ""})
-          .controller.mpc_backstepping.outer;
+  OuterLoopMpcSettings s = AggressiveHelix({"constrained=true", tilt}).controller.mpc_backstepping.outer;
   OuterLoopMpcSettings cold_settings = s;
   cold_settings.qp_warm_start = false;
   OuterLoopMpc warm(params, s), cold(params, cold_settings);
-  long warm_iterations = 0, cold_iterations = 0;
+  long warm_iterations = 0, cold_iterations = 0, warm_passes = 0, cold_passes = 0;
   double worst = 0.0;
   int active_samples = 0;
   double predicted_qp = 0.0, predicted_clip = 0.0;
+  const double radius = std::sin(s.tilt_max_rad);
   for (std::size_t k = 0; k < run.measurements.size(); ++k) {
     OuterLoopCommand a, b;
     warm.Update(run.measurements[k], run.references[k], &a);
@@ -381,12 +548,23 @@ TEST(ConstrainedMpc, WarmStartGivesTheSameAnswersInFewerIterations) {
                       (a.force_direction - b.force_direction).norm()});
     warm_iterations += warm.height_qp()->info().iterations + warm.horizontal_qp()->info().iterations;
     cold_iterations += cold.height_qp()->info().iterations + cold.horizontal_qp()->info().iterations;
-    active_samples += (cold.height_qp()->info().active_set_size + cold.horizontal_qp()->info().active_set_size) > 0;
-    // The paper's answer to the same QP: the unconstrained minimiser -S^-1 f clipped into the box. It is feasible,
-    // so the exact constrained minimiser's objective must not exceed it (and is lower whenever the clip binds).
+    warm_passes += warm.horizontal_qp()->disk_passes();
+    cold_passes += cold.horizontal_qp()->disk_passes();
+    active_samples += (cold.height_qp()->FirstMoveAtBound() || cold.horizontal_qp()->FirstMoveAtBound()) ? 1 : 0;
+    // The paper's answer to the same QP: the unconstrained minimiser -S^-1 f clipped into the feasible set (the box,
+    // or each move's total scaled onto the disk). It is feasible, so the exact constrained minimiser's objective
+    // must not exceed it (and is lower whenever the clip binds).
     for (const ConstrainedSubsystemMpc* q : {cold.height_qp(), cold.horizontal_qp()}) {
       const Eigen::VectorXd unconstrained = q->hessian().llt().solve(-q->linear_term());
-      const Eigen::VectorXd clipped = unconstrained.cwiseMax(q->lower()).cwiseMin(q->upper());
+      Eigen::VectorXd clipped = unconstrained.cwiseMax(q->lower()).cwiseMin(q->upper());
+      if (disk && q == cold.horizontal_qp()) {
+        const Vec2 reference = ComputeReferenceInputs(params, run.references[k].acceleration_ned_mps2).force_direction;
+        for (Eigen::Index j = 0; j < unconstrained.size() / 2; ++j) {
+          const Vec2 w = reference + unconstrained.segment<2>(2 * j);
+          clipped.segment<2>(2 * j) = w.norm() > radius ? Vec2(w * (radius / w.norm()) - reference)
+                                                        : Vec2(unconstrained.segment<2>(2 * j));
+        }
+      }
       const OracleQp oq{q->hessian(), q->linear_term(), q->lower(), q->upper()};
       const double j_qp = Objective(oq, q->moves()), j_clip = Objective(oq, clipped);
       EXPECT_LE(j_qp, j_clip + 1e-12 * (1.0 + std::abs(j_clip)));
@@ -394,14 +572,18 @@ TEST(ConstrainedMpc, WarmStartGivesTheSameAnswersInFewerIterations) {
       predicted_clip += j_clip;
     }
   }
-  std::printf("[constrained_mpc] predicted cost (1/2 U'SU + f'U) summed over the samples: exact QP %.3f, "
-              "clipped unconstrained plan %.3f\n", predicted_qp, predicted_clip);
+  std::printf("[constrained_mpc] %s: predicted cost (1/2 U'SU + f'U) summed over the samples: exact QP %.3f, "
+              "clipped unconstrained plan %.3f\n", disk ? "disk" : "box", predicted_qp, predicted_clip);
   EXPECT_LT(predicted_qp, predicted_clip);
-  std::printf("[constrained_mpc] warm vs cold over %zu MPC samples of aggressive_helix (%d with active bounds): "
-              "iterations warm %ld, cold %ld; worst difference %.2e\n",
-              run.measurements.size(), active_samples, warm_iterations, cold_iterations, worst);
+  std::printf("[constrained_mpc] %s: warm vs cold over %zu MPC samples of aggressive_helix (%d with a limit on the "
+              "first move): box-QP iterations warm %ld, cold %ld; tangent passes warm %ld, cold %ld; worst difference "
+              "%.2e\n", disk ? "disk" : "box", run.measurements.size(), active_samples, warm_iterations,
+              cold_iterations, warm_passes, cold_passes, worst);
   EXPECT_LT(worst, kSolutionTolerance);
   EXPECT_LT(warm_iterations, cold_iterations);
+  if (disk) {
+    EXPECT_LT(warm_passes, cold_passes);
+  }
   EXPECT_GT(active_samples, 10);
 }
 

@@ -113,7 +113,7 @@ TEST(PredictionModel, PAndHReproduceAStepByStepRolloutOfTheErrorModels) {
     OuterLoopMpcSettings s;
     s.beyond_control_horizon = beyond;
     for (const bool height : {true, false}) {
-      const PredictionModelSpec spec = height ? HeightPredictionSpec(s) : HorizontalPredictionSpec(s);
+      const PredictionModelSpec spec = height ? HeightPredictionSpec(s, p) : HorizontalPredictionSpec(s, p);
       PredictionModel model(spec);
       for (int trial = 0; trial < 50; ++trial) {
         const std::vector<MatrixXd> gains = RandomErrorModelGains(rng, height, s, p);
@@ -167,7 +167,7 @@ TEST(PredictionModel, TextbookSolveIsTheMinimiserOfTheRolloutCost) {
     OuterLoopMpcSettings s;
     s.beyond_control_horizon = beyond;
     for (const bool height : {true, false}) {
-      const PredictionModelSpec spec = height ? HeightPredictionSpec(s) : HorizontalPredictionSpec(s);
+      const PredictionModelSpec spec = height ? HeightPredictionSpec(s, p) : HorizontalPredictionSpec(s, p);
       PredictionModel model(spec);
       for (int trial = 0; trial < 20; ++trial) {
         const std::vector<MatrixXd> gains = RandomErrorModelGains(rng, height, s, p);
@@ -234,7 +234,7 @@ TEST(PredictionModel, LongHorizonFirstMoveGainEqualsDiscreteLqrGain) {
   s.height.cost_horizon = s.height.control_horizon = kHorizon;
   s.horizontal.cost_horizon = s.horizontal.control_horizon = kHorizon;
   for (const bool height : {true, false}) {
-    const PredictionModelSpec spec = height ? HeightPredictionSpec(s) : HorizontalPredictionSpec(s);
+    const PredictionModelSpec spec = height ? HeightPredictionSpec(s, p) : HorizontalPredictionSpec(s, p);
     const MatrixXd b = height ? MatrixXd(HeightErrorInputMatrix(s.sample_time_s, p.mass_kg, 1.0))
                               : MatrixXd(HorizontalErrorInputMatrix(s.sample_time_s, p.mass_kg, p.WeightN()));
     PredictionModel model(spec);
@@ -268,6 +268,64 @@ TEST(PredictionModel, LongHorizonFirstMoveGainEqualsDiscreteLqrGain) {
         fast.FirstMove(e.data(), 1.0, &fast_gain(j));
       }
       EXPECT_LE((fast_gain - lqr_gain).norm(), kLqrGainTol * lqr_gain.norm());
+    }
+  }
+}
+
+// Dynamic programming: with the LQR cost-to-go P on the last predicted state and NF = N2, the finite-horizon
+// problem is the infinite-horizon one, so its first move is the LQR law for every horizon, even N2 = 1 (the
+// hold/zero choice beyond NF does not arise). Checked on the textbook path, the scaled-gain fast path and the
+// constrained path with no active bound, against the value-iteration gain above.
+TEST(PredictionModel, LqrTerminalWeightGivesTheLqrGainAtEveryHorizon) {
+  const HelicopterParameters p;
+  for (const int horizon : {1, 3, 7}) {
+    OuterLoopMpcSettings s;
+    s.terminal_weight = TerminalWeight::kLqr;
+    s.height.cost_horizon = s.height.control_horizon = horizon;
+    s.horizontal.cost_horizon = s.horizontal.control_horizon = horizon;
+    for (const bool height : {true, false}) {
+      const PredictionModelSpec spec = height ? HeightPredictionSpec(s, p) : HorizontalPredictionSpec(s, p);
+      ASSERT_EQ(spec.terminal_state_weight.rows(), spec.state_matrix.rows());
+      const MatrixXd b = height ? MatrixXd(HeightErrorInputMatrix(s.sample_time_s, p.mass_kg, 1.0))
+                                : MatrixXd(HorizontalErrorInputMatrix(s.sample_time_s, p.mass_kg, p.WeightN()));
+      const int n = static_cast<int>(b.rows()), m = static_cast<int>(b.cols());
+      const MatrixXd lqr_gain = DiscreteLqrGain(spec.state_matrix, b, MatrixXd(spec.state_weight.asDiagonal()),
+                                                spec.input_weight * MatrixXd::Identity(m, m));
+      PredictionModel model(spec);
+      model.SetConstantInputGain(b);
+      model.Update();
+      MatrixXd textbook_gain(m, n);
+      VectorXd moves(model.num_moves());
+      for (int j = 0; j < n; ++j) {
+        model.Solve(VectorXd::Unit(n, j), moves);
+        textbook_gain.col(j) = moves.head(m);
+      }
+      EXPECT_LE((textbook_gain - lqr_gain).norm(), 1e-9 * lqr_gain.norm()) << "N = " << horizon << "\n"
+                                                                            << textbook_gain << "\n" << lqr_gain;
+      // The same through OuterLoopMpc: fast path, and constrained (far from every bound) with the disk.
+      for (const bool constrained : {false, true}) {
+        OuterLoopMpcSettings so = s;
+        so.constrained = constrained;
+        OuterLoopMpc mpc(p, so);
+        ReferenceSample ref;
+        TranslationalMeasurement meas;
+        const double e = 1e-3;  // small errors: no bound active; the response is the gain times e
+        MatrixXd gain(m, n);
+        for (int j = 0; j < n; ++j) {
+          meas = TranslationalMeasurement{};
+          const int axis = height ? 2 : j / 2;  // (x, u, y, v) or (z, w)
+          (j % 2 == 0 ? meas.position_ned_m : meas.velocity_ned_mps)(axis) = e;
+          OuterLoopCommand cmd;
+          ASSERT_EQ(mpc.Update(meas, ref, &cmd), ControlStatus::kOk);
+          if (height) {
+            gain(0, j) = (cmd.thrust_main_n - cmd.thrust_reference_n) / e;
+          } else {
+            gain.col(j) = cmd.force_direction / e;
+          }
+        }
+        EXPECT_LE((gain - lqr_gain).norm(), 1e-9 * lqr_gain.norm())
+            << (constrained ? "constrained" : "fast path") << " N = " << horizon << "\n" << gain << "\n" << lqr_gain;
+      }
     }
   }
 }
@@ -666,6 +724,15 @@ TEST(OuterLoopMpc, InvalidSettingsAreRejectedNamingTheField) {
   s = {};
   s.thrust_max_n = s.thrust_min_n;
   EXPECT_NE(message(s).find("thrust_max_n"), std::string::npos);
+  s = {};
+  s.qp_max_disk_passes = 0;
+  EXPECT_NE(message(s).find("qp_max_disk_passes"), std::string::npos);
+  s = {};
+  s.terminal_weight = TerminalWeight::kLqr;
+  s.horizontal.state_weight(2) = 0.0;  // y position unweighted: the LQR problem is not detectable
+  EXPECT_NE(message(s).find("terminal_weight"), std::string::npos) << message(s);
+  s.terminal_weight = TerminalWeight::kNone;  // the paper's MPC accepts it (S stays positive definite)
+  EXPECT_EQ(message(s), "");
   EXPECT_EQ(message(OuterLoopMpcSettings{}), "");
 }
 
@@ -678,7 +745,7 @@ TEST(OuterLoopMpc, ReferenceGainSourceUsesTheExtrapolatedReferenceThrustVector) 
   OuterLoopMpcSettings s;
   s.input_gain_source = InputGainSource::kReference;
   OuterLoopMpc mpc(p, s);
-  PredictionModel height(HeightPredictionSpec(s)), horizontal(HorizontalPredictionSpec(s));
+  PredictionModel height(HeightPredictionSpec(s, p)), horizontal(HorizontalPredictionSpec(s, p));
   for (int trial = 0; trial < 100; ++trial) {
     ReferenceSample ref;
     ref.acceleration_ned_mps2 = test::RandomVec3(rng, -2.0, 2.0);

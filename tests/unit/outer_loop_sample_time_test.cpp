@@ -89,7 +89,7 @@ TEST(OuterLoopSampleTime, SweepOfTheLinearClosedLoopWithThePaperWeights) {
         gain(j) = move / kProbeError;
       }
       // The same gain from the textbook solve of the channel's own prediction problem.
-      PredictionModelSpec spec = height ? HeightPredictionSpec(s) : HorizontalPredictionSpec(s);
+      PredictionModelSpec spec = height ? HeightPredictionSpec(s, p) : HorizontalPredictionSpec(s, p);
       spec.state_matrix = HeightErrorStateMatrix(dt);
       spec.num_inputs = 1;
       spec.state_weight = height ? s.height.state_weight : Eigen::Vector2d(s.horizontal.state_weight.head<2>());

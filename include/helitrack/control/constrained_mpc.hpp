@@ -42,7 +42,27 @@ class ConstrainedSubsystemMpc {
   /// Forgets the previous solution (the warm start).
   void Reset() noexcept { has_previous_ = false; }
 
-  /// True if a coordinate of the first move lies on one of its bounds.
+  /// The tilt disk (m = 2 only): minimises the same cost subject to |r_j + U_j| <= radius on every move j, with
+  /// r_j set by SetMoveReference (the reference force direction, U the deviation). Method (docs/constrained-mpc.md,
+  /// "The disk"): a sequence of box QPs, each in frames rotated per move so that one edge of the move's square
+  /// |.| <= radius is the tangent to the disk at the direction of the previous pass's total force r_j + U_j (the
+  /// first pass: the warm start's direction, or the axis-aligned square cold). Every square contains the disk, so
+  /// each pass is a relaxation; a pass whose plan lies inside the disk (to disk_tolerance * radius) is the exact
+  /// disk optimum (its active edges touch the disk only at their tangent points, where the edge normal is the
+  /// disk's), and ends the solve as kOptimal. After max_passes the violating moves are scaled onto the disk (a
+  /// feasible plan) and the status is kIterationLimit. Allocation-free.
+  BoxQpStatus SolveDisk(double radius, bool warm_start, int max_passes) noexcept;
+  void SetMoveReference(int move, const Eigen::Ref<const Eigen::VectorXd>& reference) noexcept;
+  int disk_passes() const { return disk_passes_; }  ///< box QPs solved by the last SolveDisk
+  /// max_j |r_j + U_j| - radius after the last SolveDisk (<= 0 up to disk_tolerance * radius when optimal).
+  double disk_violation() const { return disk_violation_; }
+  /// ||W - P_disk(W - (SU + f))||_inf, W_j = r_j + U_j, after the last SolveDisk: zero at the exact optimum.
+  double disk_residual() const { return disk_residual_; }
+  /// Multipliers lambda_j of (|r_j + U_j|^2 - radius^2) / 2 <= 0 after the last SolveDisk (NF values).
+  const Eigen::VectorXd& disk_multipliers() const { return disk_multiplier_; }
+  static constexpr double kDiskTolerance = 1e-12;  ///< stop: violation and natural residual, relative to the radius
+
+  /// True if a coordinate of the first move lies on one of its bounds (after SolveDisk: the first move on the disk).
   bool FirstMoveAtBound() const noexcept;
 
   const Eigen::MatrixXd& hessian() const { return hessian_; }  ///< S (full, symmetric)
@@ -53,6 +73,9 @@ class ConstrainedSubsystemMpc {
   const BoxQpInfo& info() const { return info_; }
 
  private:
+  void StartPlan(bool warm_start) noexcept;
+  double DiskNaturalResidual(double radius) noexcept;
+
   PredictionModel model_;
   int m_;
   double r_;
@@ -63,6 +86,16 @@ class ConstrainedSubsystemMpc {
   BoxQpSolver solver_;
   BoxQpInfo info_;
   bool has_previous_ = false;
+  // SolveDisk: per-move references, rotations (c_j, s_j) of the tangent frames, and the rotated QP.
+  Eigen::VectorXd disk_reference_, rotation_cos_, rotation_sin_;
+  Eigen::MatrixXd rotated_hessian_;
+  Eigen::VectorXd rotated_linear_, rotated_lower_, rotated_upper_, rotated_moves_, gradient_;
+  Eigen::VectorXd disk_multiplier_, linearisation_norm_;  ///< lambda_j; |t_j| of the linearisation point
+  int disk_passes_ = 0;
+  double disk_residual_ = 0.0;
+  double disk_violation_ = 0.0;
+  bool disk_mode_ = false;
+  double disk_radius_ = 0.0;
 };
 
 }  // namespace helitrack

@@ -34,6 +34,23 @@ enum class InputGainSource {
 };
 
 /// How the per-sample move is computed. Both give the minimiser of eq (24); they differ in cost only.
+/// Weight of the last predicted state of each subsystem. kNone is the paper (diag(q) there as on every step);
+/// kLqr is the cost-to-go P of the infinite-horizon LQR of the error model at hover (DARE with the same q and r,
+/// B at c_theta c_phi = 1 and T_M = m g), so that the finite horizon sees the whole future: with it the constrained
+/// MPC beats clip-after-solve in closed loop (docs/constrained-mpc.md, "Terminal weight"). Beyond the paper.
+enum class TerminalWeight {
+  kNone,
+  kLqr,
+};
+
+/// How the constrained MPC (issue #7) bounds the tilt on every move: kDisk is the true limit
+/// |(F_x, F_y)| <= sin(tilt_max) (sequential tangent boxes, exact at convergence); kBox the circumscribed square
+/// |F_x|, |F_y| <= sin(tilt_max), one box QP, whose corners the disk clip then scales back (docs/constrained-mpc.md).
+enum class TiltConstraint {
+  kDisk,
+  kBox,
+};
+
 enum class OuterLoopSolver {
   /// B(k+i|k) = s B0 held over the horizon: first move -s e1' V diag(1/(s^2 l_i + r)) V' G xi~(k), from the
   /// eigen-decomposition H0'QH0 = V L V' made at construction (ScaledGainMpc). Needs kCurrentMeasurement.
@@ -59,6 +76,7 @@ struct OuterLoopMpcSettings {
   /// (5, 15, 5, 15), 85.
   SubsystemMpcSettings<4> horizontal{10, 6, Eigen::Vector4d(5.0, 15.0, 5.0, 15.0), 85.0};
   BeyondControlHorizon beyond_control_horizon = BeyondControlHorizon::kHoldLastMove;
+  TerminalWeight terminal_weight = TerminalWeight::kNone;
   InputGainSource input_gain_source = InputGainSource::kCurrentMeasurement;
   /// kScaledGain is used only with kCurrentMeasurement; kReference always uses kTextbook.
   OuterLoopSolver solver = OuterLoopSolver::kScaledGain;
@@ -73,6 +91,8 @@ struct OuterLoopMpcSettings {
   /// (docs/constrained-mpc.md). Ignores `solver`; with kCurrentMeasurement S is rebuilt as s^2 H0'QH0 + r I.
   bool constrained = false;
   int qp_max_iterations = 100;  ///< cap on active-set iterations per subsystem QP (>= 1)
+  TiltConstraint tilt_constraint = TiltConstraint::kDisk;
+  int qp_max_disk_passes = 20;  ///< cap on tangent-box QPs per sample with kDisk (>= 1)
   bool qp_warm_start = true;    ///< start each QP from the previous plan shifted by one move (else from U = 0)
 };
 
@@ -100,9 +120,11 @@ Eigen::Matrix4d HorizontalErrorStateMatrix(double sample_time_s);
 Eigen::Matrix<double, 4, 2> HorizontalErrorInputMatrix(double sample_time_s, double mass_kg, double thrust_n);
 
 /// Prediction problems of the two subsystems with the settings' horizons and weights (the input gain is set per
-/// sample). Reused by the constrained MPC (issue #7).
-PredictionModelSpec HeightPredictionSpec(const OuterLoopMpcSettings& settings);
-PredictionModelSpec HorizontalPredictionSpec(const OuterLoopMpcSettings& settings);
+/// sample). Reused by the constrained MPC (issue #7). `params` (mass, gravity) gives the hover input gain of the
+/// kLqr terminal weight; throws std::invalid_argument if that Riccati equation has no stabilising solution.
+PredictionModelSpec HeightPredictionSpec(const OuterLoopMpcSettings& settings, const HelicopterParameters& params);
+PredictionModelSpec HorizontalPredictionSpec(const OuterLoopMpcSettings& settings,
+                                             const HelicopterParameters& params);
 
 /// Scales (F_x, F_y) so that its norm, the sine of the tilt, is at most sin(tilt_max_rad); `saturated` tells
 /// whether it was scaled.

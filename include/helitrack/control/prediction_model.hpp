@@ -6,6 +6,8 @@
 // moves U = (u(k|k), ..., u(k+NF-1|k)) in R^{NF m}; after NF the input follows BeyondControlHorizon.
 // Stacked prediction X = (x(k+1|k), ..., x(k+N2|k)) = P x(k) + H U                                     (eq 25)
 // Cost  J = (X - Xr)' Q (X - Xr) + (U - Ur)' R (U - Ur),  Q = diag(q, ..., q), R = r I                 (eq 24)
+//       (optionally the last block of Q is a full terminal weight Q_N instead of diag(q): beyond the paper, the
+//       LQR cost-to-go of docs/constrained-mpc.md, "Terminal weight")
 //         = U' S U + 2 f' U + const,   S = H'QH + R  (the "Hessian" below),  f = H'Q(P x(k) - Xr) - R Ur.
 // Minimiser U* = -S^-1 f = S^-1 [H'Q(Xr - P x(k)) + R Ur]                                             (eq 26)
 // A box-constrained QP over U (issue #7) uses the same S and f: minimise 1/2 U'(2S)U + (2f)'U.
@@ -33,6 +35,9 @@ struct PredictionModelSpec {
   BeyondControlHorizon beyond_control_horizon = BeyondControlHorizon::kHoldLastMove;
   Eigen::VectorXd state_weight;  ///< q (n), Q = diag(q, ..., q) over the N2 predicted states, q >= 0
   double input_weight = 1.0;     ///< r > 0, R = r I over the NF m moves
+  /// Q_N (n x n, symmetric positive semidefinite) weighting the last predicted state x(k+N2|k) instead of
+  /// diag(q); empty (the paper) for diag(q) there too.
+  Eigen::MatrixXd terminal_state_weight;
 };
 
 /// Returns a one-line message naming the first bad field of a spec and its value, or nothing when it is valid.
@@ -66,8 +71,14 @@ class PredictionModel {
   const Eigen::MatrixXd& P() const { return p_; }                     ///< (N2 n) x n, rows A^{i+1}
   const Eigen::MatrixXd& H() const { return h_; }                     ///< (N2 n) x (NF m)
   const Eigen::MatrixXd& Hessian() const { return hessian_; }         ///< S = H'QH + R
-  const Eigen::VectorXd& stacked_state_weight() const { return q_; }  ///< diagonal of Q, N2 n
+  const Eigen::VectorXd& stacked_state_weight() const { return q_; }  ///< diagonal of Q, N2 n (see below)
   double input_weight() const { return r_; }
+  /// Q_N, the weight of the last predicted state: diag(q) unless the spec set a terminal weight.
+  const Eigen::MatrixXd& terminal_state_weight() const { return qn_; }
+  bool has_terminal_weight() const { return has_terminal_; }
+  /// Q M for a stacked (N2 n) x k matrix M: diag(q) on every block but the last, Q_N on the last (allocates; for
+  /// construction-time products such as H'QH in the scaled-gain and constrained paths).
+  Eigen::MatrixXd WeightStates(const Eigen::MatrixXd& stacked) const;
 
   /// f = H'Q P x0: the linear term when the reference errors of eq (24) are zero (the error model's case).
   void LinearTerm(const Eigen::Ref<const Eigen::VectorXd>& x0, Eigen::Ref<Eigen::VectorXd> f) noexcept;
@@ -89,8 +100,11 @@ class PredictionModel {
   int n_, m_, n2_, nf_;
   BeyondControlHorizon beyond_;
   double r_;
-  Eigen::MatrixXd a_, b_, p_, h_, qh_, hessian_;
-  Eigen::VectorXd q_, predicted_, f_;
+  void WeightPredicted() noexcept;  // predicted_ <- Q predicted_
+
+  Eigen::MatrixXd a_, b_, p_, h_, qh_, hessian_, qn_;
+  Eigen::VectorXd q_, predicted_, f_, terminal_work_;
+  bool has_terminal_ = false;
   Eigen::LDLT<Eigen::MatrixXd> ldlt_;
 };
 
