@@ -113,6 +113,38 @@ void BM_BoxQpMpc(benchmark::State& state) {
 }
 BENCHMARK(BM_BoxQpMpc);
 
+// The tilt disk |F_r + F~_j| <= sin(0.3) on the same sequence of error states (ConstrainedSubsystemMpc::SolveDisk,
+// warm-started; no peer: dlib::mpc constrains boxes only). Counters: tangent passes and box-QP iterations per
+// solve, moves on the circle per solve, and the worst natural residual ||W - P_disk(W - grad)||_inf.
+void BM_DiskQpMpc(benchmark::State& state) {
+  const Problem& p = SharedProblem();
+  const double radius = std::sin(kTiltMaxRad);
+  ConstrainedSubsystemMpc q = MakeSolver(Settings());
+  for (int j = 0; j < kHorizon; ++j) q.SetMoveReference(j, kForceReference);
+  std::size_t k = 0;
+  long passes = 0, iterations = 0, solves = 0, on_circle = 0;
+  double worst = 0.0;
+  for (auto _ : state) {
+    q.SetScaledProblem(kThrustN, p.states[k]);
+    q.SolveDisk(radius, true, 20);
+    benchmark::DoNotOptimize(q.moves().data());
+    passes += q.disk_passes();
+    iterations += q.info().iterations;
+    worst = std::max(worst, q.disk_residual());
+    for (int j = 0; j < kHorizon; ++j) {
+      on_circle += (kForceReference + q.moves().segment<2>(2 * j)).norm() >= radius * (1.0 - 1e-9) ? 1 : 0;
+    }
+    ++solves;
+    k = (k + 1) % p.states.size();
+  }
+  const double n = static_cast<double>(std::max(1L, solves));
+  state.counters["passes"] = static_cast<double>(passes) / n;
+  state.counters["iterations"] = static_cast<double>(iterations) / n;
+  state.counters["moves_on_circle"] = static_cast<double>(on_circle) / n;
+  state.counters["disk_residual"] = worst;
+}
+BENCHMARK(BM_DiskQpMpc);
+
 using DlibMpc = dlib::mpc<4, 2, kHorizon>;
 
 DlibMpc MakeDlib(const Problem& p, double eps) {

@@ -3,9 +3,11 @@
 
 Usage: /usr/bin/python3 tools/plot_compare.py COMPARE_DIR
   (COMPARE_DIR holds comparison.json and one sub-folder of timeseries.csv per controller). Writes
-  compare_position_error and compare_inputs as PNG and PDF into COMPARE_DIR. Needs Debian's python3-matplotlib.
+  compare_position_error, compare_inputs and compare_tilt (the commanded tilt acos(cos phi_d cos theta_d) against
+  each MPC's tilt_max_rad) as PNG and PDF into COMPARE_DIR. Needs Debian's python3-matplotlib.
 """
 import json
+import math
 import os
 import sys
 
@@ -58,7 +60,27 @@ def main(argv):
     axes[-1].set_xlabel("time [s]")
     fig.suptitle(f"{comparison['scenario']}: control inputs by controller")
     save(fig, out_dir, "compare_inputs")
-    print(f"figures: {out_dir}/compare_position_error.png, {out_dir}/compare_inputs.png (and .pdf)")
+
+    fig, ax = plt.subplots(1, 1, figsize=(10, 4))
+    limits = set()
+    for (name, d), entry in zip(runs, comparison["controllers"]):
+        tilt = [math.acos(max(-1.0, min(1.0, math.cos(p) * math.cos(t))))
+                for p, t in zip(d["phi_d_rad"], d["theta_d_rad"])]
+        ax.plot(d["t_s"], tilt, linewidth=1.0, label=name)
+        limit = entry["controller"].get("outer", {}).get("tilt_max_rad")
+        if limit is not None:
+            limits.add(limit)
+    for limit in sorted(limits):
+        ax.axhline(limit, color="k", linestyle="--", linewidth=0.8, label=f"tilt_max_rad = {limit:g}")
+    mark_gust(ax, onset)
+    ax.set_ylabel("commanded tilt [rad]")
+    ax.set_xlabel("time [s]")
+    ax.grid(True, alpha=0.3)
+    ax.legend(loc="best")
+    fig.suptitle(f"{comparison['scenario']}: commanded tilt by controller")
+    save(fig, out_dir, "compare_tilt")
+    print(f"figures: {out_dir}/compare_position_error.png, {out_dir}/compare_inputs.png, "
+          f"{out_dir}/compare_tilt.png (and .pdf)")
 
 
 if __name__ == "__main__":

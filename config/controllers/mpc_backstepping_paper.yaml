@@ -14,10 +14,11 @@ outer:                                  # MPC of the translational error model, 
     state_weight: [5.0, 15.0, 5.0, 15.0]  # Q_xy per predicted step
     input_weight: 85.0                  # R_xy
   beyond_control_horizon: hold_last_move    # notes item 5
+  terminal_weight: none                 # last predicted state weighted like the others (lqr: docs/constrained-mpc.md)
   input_gain_source: current_measurement    # notes item 4: B(k+i|k) held at the measurement
   solver: scaled_gain                   # closed form of (26)/(28) via a precomputed eigen-decomposition (= textbook to 1e-9)
   tilt_max_rad: 0.5                     # commanded tilt limit before the attitude extraction
-  constrained: false                    # issue #7 box-constrained MPC (extension, docs/constrained-mpc.md): off in the paper
+  constrained: false                    # issue #7 constrained MPC (extension, docs/constrained-mpc.md): off in the paper
 inner:                                  # backstepping attitude loop, Section IV
   sample_time_s: 0.005                 # 200 Hz (docs/inner-loop.md)
   k_eta: [18.0, 34.0, 28.0]             # K_eta (not in the paper; docs/inner-loop.md)

@@ -4,6 +4,7 @@
 
 #include <filesystem>
 #include <fstream>
+#include <set>
 #include <nlohmann/json.hpp>
 
 #include "helitrack/io/config_reader.hpp"
@@ -54,6 +55,36 @@ TEST(Scenario, SetOverridesAnyScalarByDottedPath) {
   EXPECT_DOUBLE_EQ(s.vehicle.mass_kg, 9.0);
   EXPECT_DOUBLE_EQ(s.controller.mpc_backstepping.outer.height.input_weight, 0.1);
   EXPECT_EQ(s.resolved["plant"]["fidelity"], "full");
+}
+
+// Every scenario and controller file shipped in config/ loads (controllers with the paper's scenario), so a broken
+// file is caught here rather than by a user.
+TEST(Scenario, EveryShippedScenarioAndControllerFileLoads) {
+  int scenarios = 0, controllers = 0;
+  for (const auto& entry : fs::directory_iterator(test::SourcePath("config"))) {
+    if (entry.path().extension() != ".yaml") continue;
+    EXPECT_NO_THROW(io::LoadScenario(entry.path().string())) << entry.path();
+    ++scenarios;
+  }
+  for (const auto& entry : fs::directory_iterator(test::SourcePath("config/controllers"))) {
+    EXPECT_NO_THROW(io::LoadScenario(kPaperScenario, {{}, entry.path().string()})) << entry.path();
+    ++controllers;
+  }
+  EXPECT_GE(scenarios, 3);
+  EXPECT_GE(controllers, 4);
+}
+
+// mpc_backstepping_constrained.yaml is the paper's controller plus issue #7 and nothing else: the resolved settings
+// differ from mpc_backstepping_paper.yaml only in the constraint and terminal-weight keys of the outer loop.
+TEST(Scenario, ConstrainedControllerIsThePapersWithTheConstraintsOnly) {
+  const nlohmann::json paper = io::LoadScenario(kPaperScenario).resolved["controller"];
+  const nlohmann::json constrained =
+      io::LoadScenario(kPaperScenario, {{}, test::SourcePath("config/controllers/mpc_backstepping_constrained.yaml")})
+          .resolved["controller"];
+  std::set<std::string> differing;
+  for (const auto& op : nlohmann::json::diff(paper, constrained)) differing.insert(op["path"].get<std::string>());
+  EXPECT_EQ(differing, (std::set<std::string>{"/file", "/outer/constrained", "/outer/terminal_weight"}));
+  EXPECT_EQ(constrained["outer"]["tilt_constraint"], "disk");
 }
 
 struct BadScenarioCase {
