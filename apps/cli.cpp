@@ -1,6 +1,11 @@
+// The command line: every option of every subcommand is declared here (the only translation unit that includes
+// CLI11, a large header), then the chosen subcommand's Run* function is called and exceptions become exit codes.
+#include <CLI/CLI.hpp>
 #include <cstdio>
 #include <exception>
+#include <functional>
 #include <stdexcept>
+#include <utility>
 #include <vector>
 
 #include "commands.hpp"
@@ -8,19 +13,49 @@
 
 namespace helitrack::app {
 
+namespace {
+void AddOverrides(CLI::App* cmd, std::vector<std::string>* overrides, const char* help) {
+  cmd->add_option("--set", *overrides, help)->expected(1)->multi_option_policy(CLI::MultiOptionPolicy::TakeAll);
+}
+}  // namespace
+
 int RunCli(int argc, char** argv) {
   CLI::App app{"helitrack: MPC + backstepping trajectory tracking for small unmanned helicopters"};
   app.set_version_flag("--version", std::string("helitrack ") + HELITRACK_VERSION);
   app.require_subcommand(1);
-  std::vector<std::pair<CLI::App*, Action>> commands;
-  const auto add = [&](Action (*factory)(CLI::App&)) {
-    const std::size_t before = app.get_subcommands({}).size();
-    Action action = factory(app);
-    commands.emplace_back(app.get_subcommands({})[before], std::move(action));
+
+  TrimCliOptions trim;
+  CLI::App* trim_cmd =
+      app.add_subcommand("trim", "Solve the hover trim (zero velocity) and print T_M, T_T, a, b, phi, theta");
+  trim_cmd->add_option("--fidelity", trim.fidelity, "Force model: paper (eq 10) or full (eq 9)")
+      ->check(CLI::IsMember({"paper", "full"}))
+      ->capture_default_str();
+  trim_cmd->add_option("--vehicle", trim.vehicle_file, "Vehicle YAML file (default: the paper's X-Cell 60 values)");
+  trim_cmd->add_flag("--json", trim.json, "Print one JSON object with the keys T_M, T_T, a, b, phi, theta");
+
+  RunCliOptions run;
+  CLI::App* run_cmd =
+      app.add_subcommand("run", "Fly one scenario in closed loop and write timeseries.csv and summary.json");
+  run_cmd->add_option("scenario", run.scenario_file, "Scenario YAML file, e.g. config/paper_helix.yaml")->required();
+  run_cmd->add_option("--out", run.out_dir, "Results folder (default: results/<scenario name>)");
+  AddOverrides(run_cmd, &run.overrides, "Override a setting by its dotted path, KEY=VALUE (repeatable)");
+  run_cmd->add_flag("--quiet", run.quiet, "Print nothing on success");
+
+  CompareCliOptions compare;
+  CLI::App* compare_cmd =
+      app.add_subcommand("compare", "Fly one scenario with several controllers and tabulate their metrics");
+  compare_cmd->add_option("scenario", compare.scenario_file, "Scenario YAML file")->required();
+  compare_cmd
+      ->add_option("--controllers", compare.controller_files, "Controller YAML files (each replaces the scenario's)")
+      ->required();
+  compare_cmd->add_option("--out", compare.out_dir, "Results folder (default: results/compare_<scenario name>)");
+  AddOverrides(compare_cmd, &compare.overrides, "Override a scenario setting, KEY=VALUE (repeatable)");
+
+  const std::vector<std::pair<CLI::App*, std::function<int()>>> commands = {
+      {trim_cmd, [&] { return RunTrim(trim); }},
+      {run_cmd, [&] { return RunScenario(run); }},
+      {compare_cmd, [&] { return RunCompare(compare); }},
   };
-  add(&AddTrimCommand);
-  add(&AddRunCommand);
-  add(&AddCompareCommand);
 
   try {
     app.parse(argc, argv);

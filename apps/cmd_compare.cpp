@@ -3,7 +3,6 @@
 
 #include <filesystem>
 #include <fstream>
-#include <memory>
 #include <set>
 #include <string>
 #include <vector>
@@ -17,13 +16,6 @@ namespace helitrack::app {
 namespace {
 
 namespace fs = std::filesystem;
-
-struct CompareCliOptions {
-  std::string scenario_file;
-  std::vector<std::string> controller_files;
-  std::string out_dir;
-  std::vector<std::string> overrides;
-};
 
 std::string Cell(const nlohmann::json& v, const char* format = "{:.4f}") {
   if (v.is_null()) return "n/a";
@@ -50,6 +42,8 @@ std::string MarkdownTable(const std::string& scenario, const nlohmann::json& ent
   }
   return md;
 }
+
+}  // namespace
 
 int RunCompare(const CompareCliOptions& o) {
   // Resolve every scenario first: bad input is reported before anything is flown or written.
@@ -100,21 +94,6 @@ int RunCompare(const CompareCliOptions& o) {
   fmt::print("comparison: {}/comparison.md, {}/comparison.json (figures: /usr/bin/python3 tools/plot_compare.py {})\n",
              out.string(), out.string(), out.string());
   return any_failed ? kExitRunFailed : kExitOk;
-}
-
-}  // namespace
-
-Action AddCompareCommand(CLI::App& app) {
-  auto options = std::make_shared<CompareCliOptions>();
-  CLI::App* cmd = app.add_subcommand("compare", "Fly one scenario with several controllers and tabulate their metrics");
-  cmd->add_option("scenario", options->scenario_file, "Scenario YAML file")->required();
-  cmd->add_option("--controllers", options->controller_files, "Controller YAML files (each replaces the scenario's)")
-      ->required();
-  cmd->add_option("--out", options->out_dir, "Results folder (default: results/compare_<scenario name>)");
-  cmd->add_option("--set", options->overrides, "Override a scenario setting, KEY=VALUE (repeatable)")
-      ->expected(1)
-      ->multi_option_policy(CLI::MultiOptionPolicy::TakeAll);
-  return [options] { return RunCompare(*options); };
 }
 
 }  // namespace helitrack::app

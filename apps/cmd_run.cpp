@@ -2,7 +2,6 @@
 #include <fmt/core.h>
 
 #include <filesystem>
-#include <memory>
 #include <string>
 #include <vector>
 
@@ -15,16 +14,11 @@
 namespace helitrack::app {
 namespace {
 
-struct RunCliOptions {
-  std::string scenario_file;
-  std::string out_dir;
-  std::vector<std::string> overrides;
-  bool quiet = false;
-};
-
 std::string Optional(const std::optional<double>& v, const char* unit) {
   return v ? fmt::format("{:.4f} {}", *v, unit) : std::string("n/a");
 }
+
+}  // namespace
 
 int RunScenario(const RunCliOptions& o) {
   const io::Scenario scenario = io::LoadScenario(o.scenario_file, {o.overrides, ""});
@@ -55,20 +49,6 @@ int RunScenario(const RunCliOptions& o) {
     return kExitRunFailed;
   }
   return kExitOk;
-}
-
-}  // namespace
-
-Action AddRunCommand(CLI::App& app) {
-  auto options = std::make_shared<RunCliOptions>();
-  CLI::App* cmd = app.add_subcommand("run", "Fly one scenario in closed loop and write timeseries.csv and summary.json");
-  cmd->add_option("scenario", options->scenario_file, "Scenario YAML file, e.g. config/paper_helix.yaml")->required();
-  cmd->add_option("--out", options->out_dir, "Results folder (default: results/<scenario name>)");
-  cmd->add_option("--set", options->overrides, "Override a setting by its dotted path, KEY=VALUE (repeatable)")
-      ->expected(1)
-      ->multi_option_policy(CLI::MultiOptionPolicy::TakeAll);
-  cmd->add_flag("--quiet", options->quiet, "Print nothing on success");
-  return [options] { return RunScenario(*options); };
 }
 
 }  // namespace helitrack::app

@@ -1,7 +1,6 @@
 // `helitrack trim`: the hover equilibrium of the plant (Section II) at zero velocity.
 #include <fmt/core.h>
 
-#include <memory>
 #include <nlohmann/json.hpp>
 #include <string>
 
@@ -10,13 +9,6 @@
 #include "helitrack/model/trim.hpp"
 
 namespace helitrack::app {
-namespace {
-
-struct TrimCliOptions {
-  std::string fidelity = "paper";
-  std::string vehicle_file;
-  bool json = false;
-};
 
 int RunTrim(const TrimCliOptions& o) {
   const HelicopterParameters params = o.vehicle_file.empty() ? HelicopterParameters{}
@@ -43,19 +35,6 @@ int RunTrim(const TrimCliOptions& o) {
   fmt::print("  phi   = {:12.6e} rad    roll\n", trim.roll_rad);
   fmt::print("  theta = {:12.6e} rad    pitch\n", trim.pitch_rad);
   return kExitOk;
-}
-
-}  // namespace
-
-Action AddTrimCommand(CLI::App& app) {
-  auto options = std::make_shared<TrimCliOptions>();
-  CLI::App* cmd = app.add_subcommand("trim", "Solve the hover trim (zero velocity) and print T_M, T_T, a, b, phi, theta");
-  cmd->add_option("--fidelity", options->fidelity, "Force model: paper (eq 10) or full (eq 9)")
-      ->check(CLI::IsMember({"paper", "full"}))
-      ->capture_default_str();
-  cmd->add_option("--vehicle", options->vehicle_file, "Vehicle YAML file (default: the paper's X-Cell 60 values)");
-  cmd->add_flag("--json", options->json, "Print one JSON object with the keys T_M, T_T, a, b, phi, theta");
-  return [options] { return RunTrim(*options); };
 }
 
 }  // namespace helitrack::app

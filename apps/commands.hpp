@@ -1,7 +1,8 @@
 #pragma once
-// The helitrack command-line program: option parsing and file handling only; the work is in the libraries.
-#include <CLI/CLI.hpp>
-#include <functional>
+// The helitrack command-line program: option parsing (cli.cpp, the only user of CLI11) and file handling only; the
+// work is in the libraries. Each subcommand is a plain function of its parsed options.
+#include <string>
+#include <vector>
 
 namespace helitrack::app {
 
@@ -10,13 +11,31 @@ inline constexpr int kExitOk = 0;
 inline constexpr int kExitRunFailed = 1;  ///< the run went wrong (diverged, non-finite state)
 inline constexpr int kExitBadInput = 2;   ///< bad command line, configuration or file
 
-/// A subcommand registers its options and returns the action to run once parsing succeeded.
-using Action = std::function<int()>;
+struct TrimCliOptions {
+  std::string fidelity = "paper";  ///< paper | full (checked by the parser)
+  std::string vehicle_file;        ///< empty: the paper's X-Cell 60 values
+  bool json = false;
+};
 
-Action AddTrimCommand(CLI::App& app);
-Action AddRunCommand(CLI::App& app);
-Action AddCompareCommand(CLI::App& app);
+struct RunCliOptions {
+  std::string scenario_file;
+  std::string out_dir;
+  std::vector<std::string> overrides;
+  bool quiet = false;
+};
 
+struct CompareCliOptions {
+  std::string scenario_file;
+  std::vector<std::string> controller_files;
+  std::string out_dir;
+  std::vector<std::string> overrides;
+};
+
+int RunTrim(const TrimCliOptions& options);
+int RunScenario(const RunCliOptions& options);
+int RunCompare(const CompareCliOptions& options);
+
+/// Parses argv, runs the chosen subcommand and maps exceptions to exit codes.
 int RunCli(int argc, char** argv);
 
 }  // namespace helitrack::app

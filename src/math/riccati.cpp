@@ -1,9 +1,9 @@
 #include "helitrack/math/riccati.hpp"
 
 #include <Eigen/Cholesky>
-#include <Eigen/Eigenvalues>
 #include <Eigen/LU>
 #include <algorithm>
+#include <cmath>
 #include <stdexcept>
 #include <string>
 
@@ -13,6 +13,26 @@ namespace {
 constexpr double kSymmetryTolerance = 1e-12;  // relative to the largest entry
 constexpr double kConvergenceTolerance = 1e-14;  // change of H_k per doubling step, relative to max |H_k|
 constexpr int kMaxDoublings = 64;
+
+// Schur stability (spectral radius < 1) without an eigen-decomposition: M^(2^k) -> 0 iff rho(M) < 1. Squared up to
+// 64 times (a power of 2^64), normalised by max|M| to avoid overflow; a spectral radius >= 1 keeps the normalised
+// power from vanishing (it stays of order one or grows).
+bool IsSchurStable(Eigen::MatrixXd m) {
+  double log_scale = 0.0;  // log of the factor divided out so far: M^(2^k) = exp(log_scale) * m
+  for (int k = 0; k < 64; ++k) {
+    const double size = m.cwiseAbs().maxCoeff();
+    if (!std::isfinite(size)) return false;
+    if (size == 0.0) return true;
+    // log max|M^(2^k)| = log_scale + log(size): decided once it is far below or far above zero.
+    const double log_size = log_scale + std::log(size);
+    if (log_size < -30.0) return true;
+    if (log_size > 30.0) return false;
+    m /= size;
+    log_scale = 2.0 * (log_scale + std::log(size));
+    m = (m * m).eval();
+  }
+  return false;  // of order one after 2^64 steps: a mode on the unit circle
+}
 
 void RequireSymmetric(const Eigen::MatrixXd& m, const char* name) {
   const double scale = std::max(1.0, m.cwiseAbs().maxCoeff());
@@ -38,8 +58,9 @@ RiccatiSolution SolveDiscreteRiccati(const Eigen::MatrixXd& a, const Eigen::Matr
   RequireSymmetric(r, "R");
   const Eigen::LLT<Eigen::MatrixXd> r_llt(r);
   if (r_llt.info() != Eigen::Success) throw std::invalid_argument("Riccati: R must be positive definite");
-  const double q_min = Eigen::SelfAdjointEigenSolver<Eigen::MatrixXd>(q, Eigen::EigenvaluesOnly).eigenvalues()(0);
-  if (q_min < -kSymmetryTolerance * std::max(1.0, q.cwiseAbs().maxCoeff())) {
+  // Positive semidefinite: the pivoted LDL' factorisation of Q has no negative pivot (beyond rounding).
+  const Eigen::LDLT<Eigen::MatrixXd> q_ldlt(q);
+  if (q_ldlt.vectorD().minCoeff() < -kSymmetryTolerance * std::max(1.0, q.cwiseAbs().maxCoeff())) {
     throw std::invalid_argument("Riccati: Q must be positive semidefinite");
   }
 
@@ -71,8 +92,7 @@ RiccatiSolution SolveDiscreteRiccati(const Eigen::MatrixXd& a, const Eigen::Matr
   out.gain = (r + bt_p * b).ldlt().solve(bt_p * a);
   // The stabilising solution is the one whose LQR law makes A - BK Schur stable (a marginal mode that Q does not
   // see, e.g. Q = 0, gives a converged P that is not stabilising).
-  const Eigen::MatrixXd closed_loop = a - b * out.gain;
-  if (!(closed_loop.eigenvalues().cwiseAbs().maxCoeff() < 1.0)) throw no_solution();
+  if (!IsSchurStable(a - b * out.gain)) throw no_solution();
   const Eigen::MatrixXd residual = q + a.transpose() * hk * a - a.transpose() * hk * b * out.gain - hk;
   out.residual = residual.cwiseAbs().maxCoeff() / std::max(1.0, hk.cwiseAbs().maxCoeff());
   return out;

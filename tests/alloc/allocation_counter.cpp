@@ -8,6 +8,10 @@
 #include <new>
 #include <vector>
 
+// These operator new replacements allocate with malloc, so free is the matching release. GCC 12 at -O1 inlines
+// the replacements into their callers and then flags that free as mismatched with operator new; it is not.
+#pragma GCC diagnostic ignored "-Wmismatched-new-delete"
+
 namespace {
 std::atomic<std::size_t> g_allocations{0};
 

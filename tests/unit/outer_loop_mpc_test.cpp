@@ -225,8 +225,6 @@ MatrixXd DiscreteLqrGain(const MatrixXd& a, const MatrixXd& b, const MatrixXd& q
   return -(r + b.transpose() * p * b).ldlt().solve(b.transpose() * p * a);
 }
 
-double SpectralRadius(const MatrixXd& m) { return m.eigenvalues().cwiseAbs().maxCoeff(); }
-
 TEST(PredictionModel, LongHorizonFirstMoveGainEqualsDiscreteLqrGain) {
   const HelicopterParameters p;
   constexpr int kHorizon = 300;
@@ -251,7 +249,7 @@ TEST(PredictionModel, LongHorizonFirstMoveGainEqualsDiscreteLqrGain) {
                                               spec.input_weight * MatrixXd::Identity(m, m));
     // The finite-horizon gain approaches the LQR gain like rho^(2N): make sure N = 300 is long enough for the
     // comparison to mean something at this Delta t.
-    const double rho = SpectralRadius(spec.state_matrix + b * lqr_gain);
+    const double rho = test::SpectralRadius(spec.state_matrix + b * lqr_gain);
     ASSERT_LT(std::pow(rho, 2 * kHorizon), 1e-3 * kLqrGainTol) << "rho = " << rho;
     EXPECT_LE((mpc_gain - lqr_gain).norm(), kLqrGainTol * lqr_gain.norm()) << "MPC\n"
                                                                            << mpc_gain << "\nLQR\n"

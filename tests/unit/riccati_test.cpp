@@ -9,6 +9,8 @@
 #include <random>
 #include <stdexcept>
 
+#include "test_util.hpp"
+
 namespace helitrack {
 namespace {
 
@@ -40,8 +42,6 @@ MatrixXd ValueIteration(const MatrixXd& a, const MatrixXd& b, const MatrixXd& q,
   return p;
 }
 
-double SpectralRadius(const MatrixXd& m) { return m.eigenvalues().cwiseAbs().maxCoeff(); }
-
 TEST(Riccati, DoublingSolvesTheDareAndMatchesValueIterationOnRandomSystems) {
   std::mt19937_64 rng(1971);
   int unstable_open_loop = 0, max_doublings = 0;
@@ -54,7 +54,7 @@ TEST(Riccati, DoublingSolvesTheDareAndMatchesValueIterationOnRandomSystems) {
     const MatrixXd q = c.transpose() * c + 1e-3 * MatrixXd::Identity(n, n);
     const MatrixXd d = Random(rng, m, m, -1.0, 1.0);
     const MatrixXd r = d.transpose() * d + 0.1 * MatrixXd::Identity(m, m);
-    unstable_open_loop += SpectralRadius(a) > 1.0 ? 1 : 0;
+    unstable_open_loop += test::SpectralRadius(a) > 1.0 ? 1 : 0;
     const RiccatiSolution sol = SolveDiscreteRiccati(a, b, q, r);
     max_doublings = std::max(max_doublings, sol.iterations);
     const MatrixXd& p = sol.cost_to_go;
@@ -64,7 +64,7 @@ TEST(Riccati, DoublingSolvesTheDareAndMatchesValueIterationOnRandomSystems) {
     const double scale = p.cwiseAbs().maxCoeff();
     worst_residual = std::max(worst_residual, residual.cwiseAbs().maxCoeff() / scale);
     worst_oracle = std::max(worst_oracle, (p - ValueIteration(a, b, q, r)).cwiseAbs().maxCoeff() / scale);
-    EXPECT_LT(SpectralRadius(a - b * sol.gain), 1.0) << "the LQR law must stabilise, trial " << trial;
+    EXPECT_LT(test::SpectralRadius(a - b * sol.gain), 1.0) << "the LQR law must stabilise, trial " << trial;
     EXPECT_GE(Eigen::SelfAdjointEigenSolver<MatrixXd>(p).eigenvalues().minCoeff(), 0.0);
     EXPECT_NEAR(sol.residual, residual.cwiseAbs().maxCoeff() / std::max(1.0, scale), 1e-12);
   }
@@ -99,6 +99,12 @@ TEST(Riccati, RejectsProblemsWithoutAStabilisingSolutionNamingTheReason) {
     return std::string("no exception");
   };
   EXPECT_NE(message([&] { SolveDiscreteRiccati(a, b, q, r); }).find("stabilis"), std::string::npos);
+  // A double integrator whose position Q does not see: P converges (velocity cost only) but its law leaves the
+  // position mode at eigenvalue 1, so it is not the stabilising solution.
+  const MatrixXd integrator = (MatrixXd(2, 2) << 1.0, 0.1, 0.0, 1.0).finished();
+  const MatrixXd velocity_only = (MatrixXd(2, 2) << 0.0, 0.0, 0.0, 1.0).finished();
+  EXPECT_NE(message([&] { SolveDiscreteRiccati(integrator, b, velocity_only, r); }).find("stabilis"),
+            std::string::npos);
   EXPECT_NE(message([&] { SolveDiscreteRiccati(a, b, (MatrixXd(2, 2) << 1, 2, 0, 1).finished(), r); }).find("Q"),
             std::string::npos);
   EXPECT_NE(message([&] { SolveDiscreteRiccati(a, b, q, MatrixXd::Constant(1, 1, -1.0)); }).find("R"),

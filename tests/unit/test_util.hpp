@@ -9,6 +9,8 @@
 #include <random>
 #include <string>
 
+#include <Eigen/Core>
+
 #include "helitrack/math/types.hpp"
 
 namespace helitrack::test {
@@ -67,5 +69,9 @@ class ScratchDir {
 };
 
 inline std::string SourcePath(const std::string& relative) { return std::string(HELITRACK_SOURCE_DIR) + "/" + relative; }
+
+/// max |eigenvalue| of a square matrix (Eigen's general eigen-solver, compiled once in test_util.cpp: it is one of
+/// the heaviest templates to instantiate).
+double SpectralRadius(const Eigen::MatrixXd& m);
 
 }  // namespace helitrack::test
