@@ -210,12 +210,25 @@ BoxQpStatus ConstrainedSubsystemMpc::SolveDisk(double radius, bool warm_start, i
     disk_violation_ = -radius;
     for (int j = 0; j < nf; ++j) disk_violation_ = std::max(disk_violation_, total(j).norm() - radius);
     disk_residual_ = DiskNaturalResidual(radius);
-    converged = disk_violation_ <= tolerance && disk_residual_ <= tolerance;
+    // The residual carries the rounding of grad = SU + f, so its tolerance grows with the gradient's scale.
+    const double residual_tolerance =
+        tolerance + kDiskTolerance * (linear_.cwiseAbs().maxCoeff() +
+                                      hessian_.cwiseAbs().maxCoeff() * moves_.cwiseAbs().maxCoeff());
+    converged = disk_violation_ <= tolerance && disk_residual_ <= residual_tolerance;
   }
   info_.iterations = iterations;
   if (Failed(status)) {
     has_previous_ = false;
     return status;
+  }
+  if (converged) {
+    // The multipliers of the final plan: grad_j = -lambda_j W_j on the circle (least squares), 0 inside. gradient_
+    // holds SU + f from the residual check.
+    for (int j = 0; j < nf; ++j) {
+      const Eigen::Vector2d w = total(j);
+      const bool on_circle = w.norm() >= radius * (1.0 - kDiskTolerance) - tolerance;
+      disk_multiplier_(j) = on_circle ? std::max(0.0, -gradient_.segment<2>(2 * j).dot(w) / w.squaredNorm()) : 0.0;
+    }
   }
   if (!converged) {
     // Not converged in max_passes: the plan scaled onto the disk, move by move, is feasible.

@@ -207,7 +207,8 @@ TEST_P(ConstrainedMpcTilt, SubsystemQpsMatchOraclesAndSatisfyKktAtRandomStates) 
     std::mt19937_64 rng(2026);
     std::uniform_real_distribution<double> u(-1.0, 1.0);
     double worst_height = 0.0, worst_kkt = 0.0, worst_oracle = 0.0;
-    int height_active = 0, horizontal_active = 0, max_passes = 0;
+    int height_active = 0, horizontal_active = 0, max_passes = 0, disk_capped = 0;
+    double worst_multiplier = 0.0;
     constexpr int kStates = 300;
     constexpr int kOracleStates = 40;
     for (int k = 0; k < kStates; ++k) {
@@ -241,6 +242,16 @@ TEST_P(ConstrainedMpcTilt, SubsystemQpsMatchOraclesAndSatisfyKktAtRandomStates) 
       if (disk) {
         worst_kkt = std::max(worst_kkt, DiskKktViolation(xq, ff.force_direction, radius, xy_moves));
         max_passes = std::max(max_passes, mpc.horizontal_qp()->disk_passes());
+        disk_capped += mpc.horizontal_qp()->info().status == BoxQpStatus::kIterationLimit ? 1 : 0;
+        // The reported multipliers satisfy grad_j = -lambda_j W_j (stationarity of the Lagrangian), lambda_j >= 0.
+        const Eigen::VectorXd grad = xq.hessian * xy_moves + xq.linear;
+        const double scale = 1.0 + xq.linear.cwiseAbs().maxCoeff();
+        for (int j = 0; j < mpc.horizontal_qp()->num_moves() / 2; ++j) {
+          const double lambda = mpc.horizontal_qp()->disk_multipliers()(j);
+          const Vec2 w = ff.force_direction + xy_moves.segment<2>(2 * j);
+          worst_multiplier = std::max(worst_multiplier, (grad.segment<2>(2 * j) + lambda * w).norm() / scale);
+          EXPECT_GE(lambda, 0.0);
+        }
         for (int j = 0; j < mpc.horizontal_qp()->num_moves() / 2; ++j) {
           horizontal_active += (ff.force_direction + xy_moves.segment<2>(2 * j)).norm() >= radius * (1.0 - 1e-9);
         }
@@ -262,9 +273,11 @@ TEST_P(ConstrainedMpcTilt, SubsystemQpsMatchOraclesAndSatisfyKktAtRandomStates) 
                 horizontal_active, disk ? "moves on the circle" : "bounds",
                 kStates * mpc.horizontal_qp()->num_moves() / (disk ? 2 : 1));
     if (disk) {
-      std::printf("; vs projected gradient (%d states) worst %.2e; passes at most %d", kOracleStates, worst_oracle,
-                  max_passes);
+      std::printf("; vs projected gradient (%d states) worst %.2e; multipliers worst %.2e; passes at most %d",
+                  kOracleStates, worst_oracle, worst_multiplier, max_passes);
+      EXPECT_LT(worst_multiplier, kKktTolerance);
       EXPECT_LT(worst_oracle, kIndependentSolverTolerance);
+      EXPECT_EQ(disk_capped, 0);  // every disk solve converged within qp_max_disk_passes
     }
     std::printf("\n");
     EXPECT_LT(worst_height, kSolutionTolerance);

@@ -44,23 +44,26 @@ class ConstrainedSubsystemMpc {
 
   /// The tilt disk (m = 2 only): minimises the same cost subject to |r_j + U_j| <= radius on every move j, with
   /// r_j set by SetMoveReference (the reference force direction, U the deviation). Method (docs/constrained-mpc.md,
-  /// "The disk"): a sequence of box QPs, each in frames rotated per move so that one edge of the move's square
-  /// |.| <= radius is the tangent to the disk at the direction of the previous pass's total force r_j + U_j (the
-  /// first pass: the warm start's direction, or the axis-aligned square cold). Every square contains the disk, so
-  /// each pass is a relaxation; a pass whose plan lies inside the disk (to disk_tolerance * radius) is the exact
-  /// disk optimum (its active edges touch the disk only at their tangent points, where the edge normal is the
-  /// disk's), and ends the solve as kOptimal. After max_passes the violating moves are scaled onto the disk (a
-  /// feasible plan) and the status is kIterationLimit. Allocation-free.
+  /// "The tilt disk"): sequential quadratic programming, one box QP per pass. Each pass linearises the constraints
+  /// at the current plan, adds the Lagrangian's curvature lambda_j I to S, and solves in frames rotated per move so
+  /// that the linearised constraint is a bound on one coordinate (the square |.| <= radius bounds the rest; it
+  /// contains the disk). It stops, kOptimal, when the plan is inside the disk and the disk problem's natural
+  /// residual vanishes to kDiskTolerance: the KKT point, the exact optimum. After max_passes the violating moves are
+  /// scaled onto the disk (a feasible plan) and the status is kIterationLimit. Warm starts shift the plan and the
+  /// multipliers. Allocation-free.
   BoxQpStatus SolveDisk(double radius, bool warm_start, int max_passes) noexcept;
+  /// The centre offset r_j of move j's disk for SolveDisk (m values: the reference force direction F_r).
   void SetMoveReference(int move, const Eigen::Ref<const Eigen::VectorXd>& reference) noexcept;
   int disk_passes() const { return disk_passes_; }  ///< box QPs solved by the last SolveDisk
-  /// max_j |r_j + U_j| - radius after the last SolveDisk (<= 0 up to disk_tolerance * radius when optimal).
+  /// max_j |r_j + U_j| - radius after the last SolveDisk (<= kDiskTolerance * radius when optimal).
   double disk_violation() const { return disk_violation_; }
   /// ||W - P_disk(W - (SU + f))||_inf, W_j = r_j + U_j, after the last SolveDisk: zero at the exact optimum.
   double disk_residual() const { return disk_residual_; }
   /// Multipliers lambda_j of (|r_j + U_j|^2 - radius^2) / 2 <= 0 after the last SolveDisk (NF values).
   const Eigen::VectorXd& disk_multipliers() const { return disk_multiplier_; }
-  static constexpr double kDiskTolerance = 1e-12;  ///< stop: violation and natural residual, relative to the radius
+  /// Stop when the disk violation is below kDiskTolerance * radius and the natural residual below
+  /// kDiskTolerance * (radius + ||f||_inf + max|S_ij| ||U||_inf) (the scale of the gradient's rounding).
+  static constexpr double kDiskTolerance = 1e-12;
 
   /// True if a coordinate of the first move lies on one of its bounds (after SolveDisk: the first move on the disk).
   bool FirstMoveAtBound() const noexcept;
