@@ -51,10 +51,30 @@ int RunCli(int argc, char** argv) {
   compare_cmd->add_option("--out", compare.out_dir, "Results folder (default: results/compare_<scenario name>)");
   AddOverrides(compare_cmd, &compare.overrides, "Override a scenario setting, KEY=VALUE (repeatable)");
 
+  RobustnessCliOptions robustness;
+  CLI::App* robustness_cmd = app.add_subcommand(
+      "robustness", "Seeded Monte Carlo of model error and disturbance: scaled settings, the same samples per controller");
+  robustness_cmd->add_option("scenario", robustness.scenario_file, "Scenario YAML file")->required();
+  robustness_cmd
+      ->add_option("--scale", robustness.scales,
+                   "KEY=LOW:HIGH: multiply the setting (each element of a list) by a uniform factor (repeatable)")
+      ->required()
+      ->expected(1)
+      ->multi_option_policy(CLI::MultiOptionPolicy::TakeAll);
+  robustness_cmd->add_option("--samples", robustness.samples, "Number of samples")->capture_default_str();
+  robustness_cmd->add_option("--seed", robustness.seed, "Seed of the factors (std::mt19937_64)")->capture_default_str();
+  robustness_cmd->add_option("--controllers", robustness.controller_files,
+                             "Controller YAML files (default: the scenario's)");
+  robustness_cmd->add_option("--out", robustness.out_dir, "Results folder (default: results/robustness_<scenario>)");
+  AddOverrides(robustness_cmd, &robustness.overrides, "Override a scenario setting, KEY=VALUE (repeatable)");
+  robustness_cmd->add_flag("--timeseries", robustness.timeseries,
+                           "Also write each flight's timeseries.csv and summary.json (<controller>/sample_<k>/)");
+
   const std::vector<std::pair<CLI::App*, std::function<int()>>> commands = {
       {trim_cmd, [&] { return RunTrim(trim); }},
       {run_cmd, [&] { return RunScenario(run); }},
       {compare_cmd, [&] { return RunCompare(compare); }},
+      {robustness_cmd, [&] { return RunRobustness(robustness); }},
   };
 
   try {

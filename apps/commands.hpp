@@ -31,7 +31,19 @@ struct CompareCliOptions {
   std::vector<std::string> overrides;
 };
 
+struct RobustnessCliOptions {
+  std::string scenario_file;
+  std::vector<std::string> scales;            ///< "KEY=LOW:HIGH": factors drawn uniformly per sample
+  int samples = 20;
+  unsigned long long seed = 1;
+  std::vector<std::string> controller_files;  ///< empty: the scenario's own controller
+  std::string out_dir;
+  std::vector<std::string> overrides;
+  bool timeseries = false;  ///< also write every flight's timeseries.csv and summary.json
+};
+
 int RunTrim(const TrimCliOptions& options);
+int RunRobustness(const RobustnessCliOptions& options);
 int RunScenario(const RunCliOptions& options);
 int RunCompare(const CompareCliOptions& options);
 
