@@ -24,6 +24,7 @@ const std::string kCli = HELITRACK_CLI;
 const std::string kPaperScenario = test::SourcePath("config/paper_helix.yaml");
 const std::string kPaperController = test::SourcePath("config/controllers/mpc_backstepping_paper.yaml");
 const std::string kTunedController = test::SourcePath("config/controllers/mpc_backstepping_tuned.yaml");
+const std::string kRobustController = test::SourcePath("config/controllers/mpc_backstepping_robust.yaml");
 
 std::string ReadFile(const fs::path& p) {
   std::ifstream in(p, std::ios::binary);
@@ -210,6 +211,31 @@ TEST(Robustness, OffsetFreeTrackingRemovesTheSteadyErrorOfAMassError) {
     if (row.at("controller") == "mpc_backstepping_tuned") tuned_worst = std::max(tuned_worst, rms);
   }
   EXPECT_LT(tuned_worst, paper_best);
+}
+
+// docs/robustness.md: on the first 21 samples of the documented study (15 % mass, 20 % inertia, 0-2x gust, seed 1)
+// the tuned file ends one flight in a pitch limit cycle with the rotor tilt saturated; the robust retuning (tilt
+// limit 0.4 rad, Q_xy 30, R_xy 22) settles on every sample, to millimetres.
+TEST(Robustness, TheRobustTuningSettlesWhereTheTunedOneLimitCycles) {
+  const test::ScratchDir dir("robustness_limit_cycle");
+  const test::CommandResult r = test::RunCommand(
+      kCli + " robustness " + kPaperScenario + " --samples 21 --seed 1 --scale vehicle.mass_kg=0.85:1.15" +
+      " --scale vehicle.inertia_diag_kgm2=0.8:1.2 --scale wind.gust.velocity_ned_mps=0:2 --controllers " +
+      kTunedController + " " + kRobustController + " --out " + (dir.path() / "study").string());
+  ASSERT_EQ(r.exit_code, 0) << r.output;
+  std::printf("[robustness] %s", r.output.c_str());
+  double tuned_worst = 0.0, robust_worst = 0.0, tuned_saturated = 0.0;
+  for (const auto& row : ReadCsv(dir.path() / "study" / "robustness.csv")) {
+    const double rms = std::stod(row.at("rms_pos_error_last10s_m"));
+    if (row.at("controller") == "mpc_backstepping_tuned" && rms > tuned_worst) {
+      tuned_worst = rms;
+      tuned_saturated = std::stod(row.at("saturated_fraction"));
+    }
+    if (row.at("controller") == "mpc_backstepping_robust") robust_worst = std::max(robust_worst, rms);
+  }
+  EXPECT_GT(tuned_worst, 0.1);       // the limit cycle (0.29 m)...
+  EXPECT_GT(tuned_saturated, 0.3);   // ...on a limit half of the time
+  EXPECT_LT(robust_worst, 0.01);     // settled everywhere (3.2 mm at most)
 }
 
 }  // namespace

@@ -20,8 +20,8 @@ RunMetrics Fly(const std::string& scenario, const std::string& controller_file) 
   return ComputeMetrics(sc.vehicle, sc.simulation, r);
 }
 
-void ExpectTunedBeatsBaseline(const std::string& scenario) {
-  const RunMetrics tuned = Fly(scenario, "mpc_backstepping_tuned.yaml");
+void ExpectTunedBeatsBaseline(const std::string& scenario, const std::string& tuned_file = "mpc_backstepping_tuned.yaml") {
+  const RunMetrics tuned = Fly(scenario, tuned_file);
   const RunMetrics pid = Fly(scenario, "cascaded_pid.yaml");
   ASSERT_FALSE(tuned.failed);
   ASSERT_FALSE(pid.failed);
@@ -43,6 +43,13 @@ TEST(TunedComparison, TunedMpcBacksteppingBeatsTheCascadedPidOnThePaperHelix) {
 
 TEST(TunedComparison, TunedMpcBacksteppingBeatsTheCascadedPidOnTheFullPlantInWind) {
   ExpectTunedBeatsBaseline("config/xcell_full_wind.yaml");
+}
+
+// The robust retuning (docs/robustness.md) keeps the nominal win on both scenarios. Measured: paper_helix 0.5 mm /
+// 0.326 m / 1.20 s, xcell_full_wind 1.5 mm / 0.486 m / 2.02 s (the PID as above).
+TEST(TunedComparison, RobustTuningBeatsTheCascadedPidOnBothScenarios) {
+  ExpectTunedBeatsBaseline("config/paper_helix.yaml", "mpc_backstepping_robust.yaml");
+  ExpectTunedBeatsBaseline("config/xcell_full_wind.yaml", "mpc_backstepping_robust.yaml");
 }
 
 }  // namespace
