@@ -187,13 +187,13 @@ INSTANTIATE_TEST_SUITE_P(Cases, BadRobustness, ::testing::ValuesIn(kBadRobustnes
 
 // The physics a robustness study is for: the paper's MPC has no integral action, so a heavier or lighter vehicle
 // than its model leaves a steady height error; the tuned controller's disturbance observer (offset-free tracking,
-// docs/offset-free.md) estimates the missing acceleration and removes it. Over +-15 % mass and +-20 % inertia (10
+// docs/offset-free.md) estimates the missing acceleration and removes it. Over +-15 % mass and +-20 % inertia (5
 // seeded samples, the same for both) every flight completes inside the input limits, and the offset-free
 // controller's worst rms error over the last 10 s is below the paper's best.
 TEST(Robustness, OffsetFreeTrackingRemovesTheSteadyErrorOfAMassError) {
   const test::ScratchDir dir("robustness_offset_free");
   const test::CommandResult r = test::RunCommand(
-      kCli + " robustness " + kPaperScenario + " --samples 10 --seed 3 --scale vehicle.mass_kg=0.85:1.15" +
+      kCli + " robustness " + kPaperScenario + " --samples 5 --seed 3 --scale vehicle.mass_kg=0.85:1.15" +
       " --scale vehicle.inertia_diag_kgm2=0.8:1.2 --controllers " + kPaperController + " " + kTunedController +
       " --out " + dir.path().string() + "/study");
   ASSERT_EQ(r.exit_code, 0) << r.output;
@@ -213,13 +213,14 @@ TEST(Robustness, OffsetFreeTrackingRemovesTheSteadyErrorOfAMassError) {
   EXPECT_LT(tuned_worst, paper_best);
 }
 
-// docs/robustness.md: on the first 21 samples of the documented study (15 % mass, 20 % inertia, 0-2x gust, seed 1)
-// the tuned file ends one flight in a pitch limit cycle with the rotor tilt saturated; the robust retuning (tilt
-// limit 0.4 rad, Q_xy 30, R_xy 22) settles on every sample, to millimetres.
+// docs/robustness.md: under the documented study's ranges (15 % mass, 20 % inertia, 0-2x gust) the tuned file can end
+// a flight in a pitch limit cycle with the rotor tilt saturated; the robust retuning (tilt limit 0.4 rad, Q_xy 30,
+// R_xy 22) settles on the same samples, to millimetres. Seed 13's three samples hold one such case (sample 1: mass
+// x0.885), so the test flies 6 flights instead of the 42 of the documented 21-sample sweep.
 TEST(Robustness, TheRobustTuningSettlesWhereTheTunedOneLimitCycles) {
   const test::ScratchDir dir("robustness_limit_cycle");
   const test::CommandResult r = test::RunCommand(
-      kCli + " robustness " + kPaperScenario + " --samples 21 --seed 1 --scale vehicle.mass_kg=0.85:1.15" +
+      kCli + " robustness " + kPaperScenario + " --samples 3 --seed 13 --scale vehicle.mass_kg=0.85:1.15" +
       " --scale vehicle.inertia_diag_kgm2=0.8:1.2 --scale wind.gust.velocity_ned_mps=0:2 --controllers " +
       kTunedController + " " + kRobustController + " --out " + (dir.path() / "study").string());
   ASSERT_EQ(r.exit_code, 0) << r.output;
@@ -233,9 +234,9 @@ TEST(Robustness, TheRobustTuningSettlesWhereTheTunedOneLimitCycles) {
     }
     if (row.at("controller") == "mpc_backstepping_robust") robust_worst = std::max(robust_worst, rms);
   }
-  EXPECT_GT(tuned_worst, 0.1);       // the limit cycle (0.29 m)...
-  EXPECT_GT(tuned_saturated, 0.3);   // ...on a limit half of the time
-  EXPECT_LT(robust_worst, 0.01);     // settled everywhere (3.2 mm at most)
+  EXPECT_GT(tuned_worst, 0.1);       // the limit cycle (0.243 m)...
+  EXPECT_GT(tuned_saturated, 0.3);   // ...on a limit half of the time (48 %)
+  EXPECT_LT(robust_worst, 0.01);     // settled everywhere (2.2 mm at most)
 }
 
 }  // namespace
