@@ -93,18 +93,17 @@ struct ControllerRun {
   std::vector<nlohmann::json> summaries;     ///< per sample, kept only with --timeseries
 };
 
-double Quantile(std::vector<double> v, double q) {
-  if (v.empty()) return std::nan("");
-  std::sort(v.begin(), v.end());
-  const double pos = q * static_cast<double>(v.size() - 1);
-  const std::size_t i = static_cast<std::size_t>(std::floor(pos));
-  const std::size_t j = std::min(i + 1, v.size() - 1);
-  return v[i] + (pos - static_cast<double>(i)) * (v[j] - v[i]);
-}
-
-nlohmann::json Distribution(const std::vector<double>& v) {
+// Median, 90th percentile (linear interpolation between order statistics) and maximum; null for no values.
+nlohmann::json Distribution(std::vector<double> v) {
   if (v.empty()) return nullptr;
-  return {{"median", Quantile(v, 0.5)}, {"p90", Quantile(v, 0.9)}, {"max", *std::max_element(v.begin(), v.end())}};
+  std::sort(v.begin(), v.end());
+  const auto quantile = [&](double q) {
+    const double pos = q * static_cast<double>(v.size() - 1);
+    const std::size_t i = static_cast<std::size_t>(std::floor(pos));
+    const std::size_t j = std::min(i + 1, v.size() - 1);
+    return v[i] + (pos - static_cast<double>(i)) * (v[j] - v[i]);
+  };
+  return {{"median", quantile(0.5)}, {"p90", quantile(0.9)}, {"max", v.back()}};
 }
 
 }  // namespace
@@ -215,18 +214,23 @@ int RunRobustness(const RobustnessCliOptions& o) {
       rms.push_back(m.rms_pos_error_last10s_m);
       if (m.max_pos_error_after_gust_m) peak.push_back(*m.max_pos_error_after_gust_m);
     }
+    const nlohmann::json rms_dist = Distribution(rms), peak_dist = Distribution(peak);
     summary["controllers"].push_back({{"name", r.name},
                                       {"file", r.file},
                                       {"failed", failed},
                                       {"inputs_outside_limits", outside_limits},
-                                      {"rms_pos_error_last10s_m", Distribution(rms)},
-                                      {"max_pos_error_after_gust_m", Distribution(peak)}});
-    fmt::print("{:<32} failed {}/{}, rms last 10 s median {:.4f} m p90 {:.4f} m max {:.4f} m{}\n", r.name, failed,
-               o.samples, Quantile(rms, 0.5), Quantile(rms, 0.9),
-               rms.empty() ? std::nan("") : *std::max_element(rms.begin(), rms.end()),
-               peak.empty() ? std::string()
-                            : fmt::format(", peak after gust median {:.4f} m max {:.4f} m", Quantile(peak, 0.5),
-                                          *std::max_element(peak.begin(), peak.end())));
+                                      {"rms_pos_error_last10s_m", rms_dist},
+                                      {"max_pos_error_after_gust_m", peak_dist}});
+    fmt::print("{:<32} failed {}/{}", r.name, failed, o.samples);
+    if (!rms_dist.is_null()) {
+      fmt::print(", rms last 10 s median {:.4f} m p90 {:.4f} m max {:.4f} m", rms_dist["median"].get<double>(),
+                 rms_dist["p90"].get<double>(), rms_dist["max"].get<double>());
+    }
+    if (!peak_dist.is_null()) {
+      fmt::print(", peak after gust median {:.4f} m max {:.4f} m", peak_dist["median"].get<double>(),
+                 peak_dist["max"].get<double>());
+    }
+    fmt::print("\n");
   }
   const fs::path out = o.out_dir.empty() ? fs::path("results") / ("robustness_" + nominal.name) : fs::path(o.out_dir);
   io::WriteDirectoryAtomically(out, [&](const fs::path& dir) {

@@ -97,36 +97,33 @@ Eigen::MatrixXd LqrTerminalWeight(const PredictionModelSpec& spec, const Eigen::
 }
 }  // namespace
 
-PredictionModelSpec HeightPredictionSpec(const OuterLoopMpcSettings& s, const HelicopterParameters& params) {
+namespace {
+// One subsystem's prediction problem from its settings; `hover_input_gain` is B at hover, used only for the LQR
+// terminal weight.
+template <int kStates>
+PredictionModelSpec SubsystemSpec(const OuterLoopMpcSettings& s, const SubsystemMpcSettings<kStates>& sub,
+                                  const Eigen::MatrixXd& state_matrix, const Eigen::MatrixXd& hover_input_gain) {
   PredictionModelSpec spec;
-  spec.state_matrix = HeightErrorStateMatrix(s.sample_time_s);
-  spec.num_inputs = 1;
-  spec.cost_horizon = s.height.cost_horizon;
-  spec.control_horizon = s.height.control_horizon;
+  spec.state_matrix = state_matrix;
+  spec.num_inputs = static_cast<int>(hover_input_gain.cols());
+  spec.cost_horizon = sub.cost_horizon;
+  spec.control_horizon = sub.control_horizon;
   spec.beyond_control_horizon = s.beyond_control_horizon;
-  spec.state_weight = s.height.state_weight;
-  spec.input_weight = s.height.input_weight;
-  if (s.terminal_weight == TerminalWeight::kLqr) {
-    spec.terminal_state_weight =
-        LqrTerminalWeight(spec, HeightErrorInputMatrix(s.sample_time_s, params.mass_kg, 1.0));  // c_theta c_phi = 1
-  }
+  spec.state_weight = sub.state_weight;
+  spec.input_weight = sub.input_weight;
+  if (s.terminal_weight == TerminalWeight::kLqr) spec.terminal_state_weight = LqrTerminalWeight(spec, hover_input_gain);
   return spec;
+}
+}  // namespace
+
+PredictionModelSpec HeightPredictionSpec(const OuterLoopMpcSettings& s, const HelicopterParameters& params) {
+  return SubsystemSpec(s, s.height, HeightErrorStateMatrix(s.sample_time_s),
+                       HeightErrorInputMatrix(s.sample_time_s, params.mass_kg, 1.0));  // c_theta c_phi = 1
 }
 
 PredictionModelSpec HorizontalPredictionSpec(const OuterLoopMpcSettings& s, const HelicopterParameters& params) {
-  PredictionModelSpec spec;
-  spec.state_matrix = HorizontalErrorStateMatrix(s.sample_time_s);
-  spec.num_inputs = 2;
-  spec.cost_horizon = s.horizontal.cost_horizon;
-  spec.control_horizon = s.horizontal.control_horizon;
-  spec.beyond_control_horizon = s.beyond_control_horizon;
-  spec.state_weight = s.horizontal.state_weight;
-  spec.input_weight = s.horizontal.input_weight;
-  if (s.terminal_weight == TerminalWeight::kLqr) {
-    spec.terminal_state_weight =
-        LqrTerminalWeight(spec, HorizontalErrorInputMatrix(s.sample_time_s, params.mass_kg, params.WeightN()));
-  }
-  return spec;
+  return SubsystemSpec(s, s.horizontal, HorizontalErrorStateMatrix(s.sample_time_s),
+                       HorizontalErrorInputMatrix(s.sample_time_s, params.mass_kg, params.WeightN()));  // T_M = m g
 }
 
 namespace {

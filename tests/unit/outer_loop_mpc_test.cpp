@@ -68,13 +68,7 @@ double RolloutCost(const PredictionModelSpec& spec, const std::vector<MatrixXd>&
   return e.dot(q.cwiseProduct(e)) + spec.input_weight * (moves - ur).squaredNorm();
 }
 
-MatrixXd RandomMatrix(std::mt19937_64& rng, int rows, int cols, double lo, double hi) {
-  std::uniform_real_distribution<double> u(lo, hi);
-  MatrixXd m(rows, cols);
-  for (int i = 0; i < rows; ++i)
-    for (int j = 0; j < cols; ++j) m(i, j) = u(rng);
-  return m;
-}
+using test::RandomMatrix;
 
 VectorXd RandomVector(std::mt19937_64& rng, int size, double lo, double hi) {
   return RandomMatrix(rng, size, 1, lo, hi);
@@ -212,16 +206,9 @@ TEST(PredictionModel, TextbookSolveIsTheMinimiserOfTheRolloutCost) {
   }
 }
 
-// Iterates P <- Q + A'PA - A'PB (R + B'PB)^-1 B'PA to its fixed point; returns the gain K of u = K x.
+// The LQR gain K of u = K x from the value-iteration solution of the DARE (test_util).
 MatrixXd DiscreteLqrGain(const MatrixXd& a, const MatrixXd& b, const MatrixXd& q, const MatrixXd& r) {
-  MatrixXd p = q;
-  for (int it = 0; it < 100000; ++it) {
-    const MatrixXd s = r + b.transpose() * p * b;
-    const MatrixXd next = q + a.transpose() * p * a - a.transpose() * p * b * s.ldlt().solve(b.transpose() * p * a);
-    const double change = (next - p).norm();
-    p = next;
-    if (change <= 1e-15 * p.norm()) break;
-  }
+  const MatrixXd p = test::DareByValueIteration(a, b, q, r);
   return -(r + b.transpose() * p * b).ldlt().solve(b.transpose() * p * a);
 }
 

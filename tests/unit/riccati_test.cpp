@@ -1,5 +1,5 @@
 // The discrete algebraic Riccati equation (math/riccati.hpp), used for the LQR terminal weight of the outer loop:
-// checked against the one-step value iteration P <- Q + A'PA - A'PB (R + B'PB)^-1 B'PA written out here, against
+// checked against the one-step value iteration P <- Q + A'PA - A'PB (R + B'PB)^-1 B'PA (test_util), against
 // the equation itself, and on the problems it must reject.
 #include "helitrack/math/riccati.hpp"
 
@@ -19,40 +19,17 @@ using Eigen::MatrixXd;
 constexpr double kResidualTolerance = 1e-12;  // DARE residual relative to max |P|
 constexpr double kOracleTolerance = 1e-9;     // against the value iteration, relative
 
-MatrixXd Random(std::mt19937_64& rng, int rows, int cols, double lo, double hi) {
-  std::uniform_real_distribution<double> u(lo, hi);
-  MatrixXd m(rows, cols);
-  for (int i = 0; i < rows; ++i)
-    for (int j = 0; j < cols; ++j) m(i, j) = u(rng);
-  return m;
-}
-
-// Cost-to-go of a horizon of k steps for k -> infinity, one step at a time: converges like rho(A - BK)^(2k), so
-// it runs until the step changes P by less than rounding (or 100,000 steps).
-MatrixXd ValueIteration(const MatrixXd& a, const MatrixXd& b, const MatrixXd& q, const MatrixXd& r) {
-  MatrixXd p = q;
-  for (int step = 0; step < 100000; ++step) {
-    const MatrixXd s = r + b.transpose() * p * b;
-    const MatrixXd next = q + a.transpose() * p * a - a.transpose() * p * b * s.ldlt().solve(b.transpose() * p * a);
-    const double change = (next - p).cwiseAbs().maxCoeff();
-    // Kept symmetric: rounding leaves an antisymmetric part that A'PA amplifies when A is unstable.
-    p = 0.5 * (next + next.transpose());
-    if (change <= 1e-15 * p.cwiseAbs().maxCoeff()) break;
-  }
-  return p;
-}
-
 TEST(Riccati, DoublingSolvesTheDareAndMatchesValueIterationOnRandomSystems) {
   std::mt19937_64 rng(1971);
   int unstable_open_loop = 0, max_doublings = 0;
   double worst_residual = 0.0, worst_oracle = 0.0;
   for (int trial = 0; trial < 200; ++trial) {
     const int n = 2 + trial % 4, m = 1 + trial % 2;
-    const MatrixXd a = Random(rng, n, n, -1.0, 1.0);
-    const MatrixXd b = Random(rng, n, m, -1.0, 1.0);  // random B: controllable with probability 1
-    const MatrixXd c = Random(rng, n, n, -1.0, 1.0);
+    const MatrixXd a = test::RandomMatrix(rng, n, n, -1.0, 1.0);
+    const MatrixXd b = test::RandomMatrix(rng, n, m, -1.0, 1.0);  // random B: controllable with probability 1
+    const MatrixXd c = test::RandomMatrix(rng, n, n, -1.0, 1.0);
     const MatrixXd q = c.transpose() * c + 1e-3 * MatrixXd::Identity(n, n);
-    const MatrixXd d = Random(rng, m, m, -1.0, 1.0);
+    const MatrixXd d = test::RandomMatrix(rng, m, m, -1.0, 1.0);
     const MatrixXd r = d.transpose() * d + 0.1 * MatrixXd::Identity(m, m);
     unstable_open_loop += test::SpectralRadius(a) > 1.0 ? 1 : 0;
     const RiccatiSolution sol = SolveDiscreteRiccati(a, b, q, r);
@@ -63,7 +40,7 @@ TEST(Riccati, DoublingSolvesTheDareAndMatchesValueIterationOnRandomSystems) {
         a.transpose() * p * b * (r + b.transpose() * p * b).ldlt().solve(b.transpose() * p * a) - p;
     const double scale = p.cwiseAbs().maxCoeff();
     worst_residual = std::max(worst_residual, residual.cwiseAbs().maxCoeff() / scale);
-    worst_oracle = std::max(worst_oracle, (p - ValueIteration(a, b, q, r)).cwiseAbs().maxCoeff() / scale);
+    worst_oracle = std::max(worst_oracle, (p - test::DareByValueIteration(a, b, q, r)).cwiseAbs().maxCoeff() / scale);
     EXPECT_LT(test::SpectralRadius(a - b * sol.gain), 1.0) << "the LQR law must stabilise, trial " << trial;
     EXPECT_GE(Eigen::SelfAdjointEigenSolver<MatrixXd>(p).eigenvalues().minCoeff(), 0.0);
     EXPECT_NEAR(sol.residual, residual.cwiseAbs().maxCoeff() / std::max(1.0, scale), 1e-12);

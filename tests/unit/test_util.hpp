@@ -70,6 +70,15 @@ class ScratchDir {
 
 inline std::string SourcePath(const std::string& relative) { return std::string(HELITRACK_SOURCE_DIR) + "/" + relative; }
 
+/// A rows x cols matrix of independent uniform entries in [lo, hi].
+Eigen::MatrixXd RandomMatrix(std::mt19937_64& rng, int rows, int cols, double lo, double hi);
+
+/// The DARE's solution P = Q + A'PA - A'PB (R + B'PB)^-1 B'PA by value iteration, one step at a time from P = Q
+/// (the cost-to-go of a horizon of k steps for k -> infinity; converges like rho(A - BK)^(2k)), until a step changes
+/// P by less than rounding or after 100,000 steps: the test oracle for the library's Riccati solver and LQR gains.
+Eigen::MatrixXd DareByValueIteration(const Eigen::MatrixXd& a, const Eigen::MatrixXd& b, const Eigen::MatrixXd& q,
+                                     const Eigen::MatrixXd& r);
+
 /// max |eigenvalue| of a square matrix (Eigen's general eigen-solver, compiled once in test_util.cpp: it is one of
 /// the heaviest templates to instantiate).
 double SpectralRadius(const Eigen::MatrixXd& m);
