@@ -57,6 +57,7 @@ int RunCompare(const CompareCliOptions& o) {
     used.insert(name);
     names.push_back(name);
   }
+  for (const io::Scenario& sc : scenarios) CheckScenarioFeasibility(sc, o.allow_infeasible);
   const std::string scenario_name = scenarios.front().name;
   const fs::path out = o.out_dir.empty() ? fs::path("results") / ("compare_" + scenario_name) : fs::path(o.out_dir);
 
@@ -64,7 +65,7 @@ int RunCompare(const CompareCliOptions& o) {
   nlohmann::json entries = nlohmann::json::array();
   bool any_failed = false;
   for (std::size_t i = 0; i < scenarios.size(); ++i) {
-    outcomes.push_back(FlyScenario(scenarios[i]));
+    outcomes.push_back(FlyScenario(scenarios[i], o.allow_infeasible));
     const RunOutcome& r = outcomes.back();
     entries.push_back({{"name", names[i]},
                        {"file", o.controller_files[i]},

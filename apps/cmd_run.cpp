@@ -24,7 +24,7 @@ int RunScenario(const RunCliOptions& o) {
   const io::Scenario scenario = io::LoadScenario(o.scenario_file, {o.overrides, ""});
   const std::filesystem::path out =
       o.out_dir.empty() ? std::filesystem::path("results") / scenario.name : std::filesystem::path(o.out_dir);
-  const RunOutcome outcome = FlyScenario(scenario);
+  const RunOutcome outcome = FlyScenario(scenario, o.allow_infeasible);
   const SimulationResult& result = outcome.result;
   const RunMetrics& metrics = outcome.metrics;
   io::WriteDirectoryAtomically(out, [&](const std::filesystem::path& dir) { WriteRunFiles(dir, outcome); });

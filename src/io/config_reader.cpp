@@ -159,6 +159,46 @@ void ConfigReader::Read(const std::string& key, Vec2* value) { ReadVector<2>(key
 void ConfigReader::Read(const std::string& key, Vec3* value) { ReadVector<3>(key, value); }
 void ConfigReader::Read(const std::string& key, Vec4* value) { ReadVector<4>(key, value); }
 
+void ConfigReader::Read(const std::string& key, std::vector<double>* value) {
+  const YAML::Node n = Get(key);
+  if (n) {
+    if (!n.IsSequence()) throw ConfigError(Path(key) + ": expected a list of numbers, got " + Describe(n));
+    std::vector<double> parsed(n.size());
+    for (std::size_t i = 0; i < n.size(); ++i) {
+      if (!n[i].IsScalar() || !YAML::convert<double>::decode(n[i], parsed[i]) || !std::isfinite(parsed[i]))
+        throw ConfigError(Path(key) + "[" + std::to_string(i) + "]: expected a finite number, got " +
+                          Describe(n[i]));
+    }
+    *value = std::move(parsed);
+  }
+  if (resolved_) (*resolved_)[key] = *value;
+}
+
+void ConfigReader::Read(const std::string& key, std::vector<Vec3>* value) {
+  const YAML::Node n = Get(key);
+  if (n) {
+    if (!n.IsSequence()) throw ConfigError(Path(key) + ": expected a list of [x, y, z] points, got " + Describe(n));
+    std::vector<Vec3> parsed(n.size());
+    for (std::size_t i = 0; i < n.size(); ++i) {
+      const std::string at = Path(key) + "[" + std::to_string(i) + "]";
+      if (!n[i].IsSequence() || n[i].size() != 3)
+        throw ConfigError(at + ": expected a list of 3 numbers, got " + Describe(n[i]));
+      for (std::size_t k = 0; k < 3; ++k) {
+        double x = 0.0;
+        if (!n[i][k].IsScalar() || !YAML::convert<double>::decode(n[i][k], x) || !std::isfinite(x))
+          throw ConfigError(at + "[" + std::to_string(k) + "]: expected a finite number, got " + Describe(n[i][k]));
+        parsed[i](static_cast<int>(k)) = x;
+      }
+    }
+    *value = std::move(parsed);
+  }
+  if (resolved_) {
+    nlohmann::json list = nlohmann::json::array();
+    for (const Vec3& p : *value) list.push_back({p.x(), p.y(), p.z()});
+    (*resolved_)[key] = list;
+  }
+}
+
 ConfigReader ConfigReader::Child(const std::string& key) {
   YAML::Node n = Get(key);
   nlohmann::json* child_resolved = resolved_ ? &(*resolved_)[key] : nullptr;

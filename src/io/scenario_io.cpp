@@ -4,6 +4,7 @@
 
 #include "helitrack/io/config_reader.hpp"
 #include "helitrack/io/vehicle_io.hpp"
+#include "trajectory_kinds.hpp"
 
 namespace helitrack::io {
 namespace {
@@ -38,23 +39,6 @@ void ReadState(ConfigReader r, PlantState* s) {
   r.Read("velocity_ned_mps", &s->velocity_ned_mps);
   r.Read("euler_rad", &s->euler_rad);
   r.Read("omega_body_radps", &s->omega_body_radps);
-  r.Finish();
-}
-
-void ReadTrajectory(ConfigReader r, TrajectoryConfig* t) {
-  r.ReadEnum<std::string>("type", &t->type, {{"helix", "helix"}, {"hover", "hover"}, {"line", "line"}});
-  if (t->type == "helix") {
-    r.Read("radius_m", &t->helix.radius_m);
-    r.Read("angular_rate_radps", &t->helix.angular_rate_radps);
-    r.Read("climb_rate_mps", &t->helix.climb_rate_mps);
-    r.Read("center_ned_m", &t->helix.center_ned_m);
-    r.Read("phase_rad", &t->helix.phase_rad);
-    r.Read("yaw_rad", &t->helix.yaw_rad);
-  } else {
-    r.Read("point_ned_m", &t->point_ned_m);
-    if (t->type == "line") r.Read("velocity_ned_mps", &t->velocity_ned_mps);
-    r.Read("yaw_rad", &t->yaw_rad);
-  }
   r.Finish();
 }
 
@@ -237,7 +221,7 @@ Scenario LoadScenario(const std::string& path, const ScenarioLoadOptions& option
     pr.Finish();
   }
   ReadState(r.Child("initial_state"), &sc.simulation.initial_state);
-  ReadTrajectory(r.Child("trajectory"), &sc.trajectory);
+  ReadTrajectory(r.Child("trajectory"), base_dir, sc.simulation.duration_s, &sc.trajectory);
   {
     ConfigReader wr = r.Child("wind");
     ConfigReader gr = wr.Child("gust");
@@ -287,12 +271,6 @@ Scenario LoadScenario(const std::string& path, const ScenarioLoadOptions& option
   if (const auto error = ValidateSimulationSettings(sc.simulation, sc.controller.SamplePeriod()))
     throw ConfigError(*error);
   return sc;
-}
-
-std::unique_ptr<Trajectory> MakeTrajectory(const TrajectoryConfig& c) {
-  if (c.type == "hover") return std::make_unique<HoverTrajectory>(c.point_ned_m, c.yaw_rad);
-  if (c.type == "line") return std::make_unique<LineTrajectory>(c.point_ned_m, c.velocity_ned_mps, c.yaw_rad);
-  return std::make_unique<HelixTrajectory>(c.helix);
 }
 
 std::unique_ptr<TrackingController> MakeController(const HelicopterParameters& vehicle, const ControllerConfig& c) {

@@ -45,6 +45,9 @@ class ConfigReader {
   void Read(const std::string& key, Vec2* value);
   void Read(const std::string& key, Vec3* value);
   void Read(const std::string& key, Vec4* value);
+  /// Lists: `[1, 2, 3]` and `[[x, y, z], ...]`; every element a finite number.
+  void Read(const std::string& key, std::vector<double>* value);
+  void Read(const std::string& key, std::vector<Vec3>* value);
 
   /// Reads a string from a fixed set of names into an enum.
   template <class Enum>

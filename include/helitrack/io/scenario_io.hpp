@@ -11,17 +11,31 @@
 #include "helitrack/control/controller.hpp"
 #include "helitrack/control/mpc_backstepping_controller.hpp"
 #include "helitrack/control/reference.hpp"
+#include "helitrack/control/trajectories/lemniscate.hpp"
+#include "helitrack/control/trajectories/orbit.hpp"
+#include "helitrack/control/trajectories/pirouette.hpp"
+#include "helitrack/control/trajectories/sampled_path.hpp"
+#include "helitrack/control/trajectories/waypoints.hpp"
+#include "helitrack/control/trajectories/yaw.hpp"
 #include "helitrack/model/parameters.hpp"
 #include "helitrack/sim/simulation.hpp"
 
 namespace helitrack::io {
 
+/// The `trajectory:` section (readers and factory in src/io/trajectory_kinds.cpp).
 struct TrajectoryConfig {
-  std::string type = "helix";  ///< helix | hover | line
+  std::string type = "helix";  ///< helix | hover | line | lemniscate | orbit | pirouette | waypoints | file
   HelixSettings helix;
   Vec3 point_ned_m = Vec3(0.0, 0.0, -1.0);    ///< hover: the point; line: the start
   Vec3 velocity_ned_mps = Vec3(1.0, 0.0, 0.0);  ///< line
-  double yaw_rad = 0.0;                       ///< hover, line
+  double yaw_rad = 0.0;                       ///< hover, line, file without a yaw column
+  LemniscateSettings lemniscate;
+  OrbitSettings orbit;
+  PirouetteSettings pirouette;
+  WaypointSettings waypoints;
+  std::string path_file;  ///< file: the CSV as resolved (relative to the scenario)
+  PathSamples path;       ///< file: its samples, read when the scenario is loaded
+  YawSettings yaw;        ///< `yaw:` subsection; mode trajectory keeps the trajectory's own yaw
 };
 
 struct ControllerConfig {
