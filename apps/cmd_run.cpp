@@ -6,10 +6,12 @@
 #include <vector>
 
 #include "commands.hpp"
+#include "feasibility.hpp"
+#include "notes.hpp"
 #include "helitrack/io/results_io.hpp"
 #include "helitrack/io/scenario_io.hpp"
 #include "helitrack/sim/metrics.hpp"
-#include "run_common.hpp"
+#include "helitrack/study/runner.hpp"
 
 namespace helitrack::app {
 namespace {
@@ -22,12 +24,15 @@ std::string Optional(const std::optional<double>& v, const char* unit) {
 
 int RunScenario(const RunCliOptions& o) {
   const io::Scenario scenario = io::LoadScenario(o.scenario_file, {o.overrides, ""});
+  PrintNotes(scenario.notes);
   const std::filesystem::path out =
       o.out_dir.empty() ? std::filesystem::path("results") / scenario.name : std::filesystem::path(o.out_dir);
-  const RunOutcome outcome = FlyScenario(scenario, o.allow_infeasible);
-  const SimulationResult& result = outcome.result;
-  const RunMetrics& metrics = outcome.metrics;
-  io::WriteDirectoryAtomically(out, [&](const std::filesystem::path& dir) { WriteRunFiles(dir, outcome); });
+  const FeasibilityReport feasibility = CheckScenarioFeasibility(scenario, o.allow_infeasible);
+  study::FlightOutcome outcome = study::FlyFlight({scenario, scenario.vehicle}, 0, /*keep_result=*/true);
+  outcome.summary["reference_feasibility"] = FeasibilityToJson(feasibility);
+  const SimulationResult& result = *outcome.result;
+  const RunMetrics& metrics = outcome.record.metrics;
+  io::WriteDirectoryAtomically(out, [&](const std::filesystem::path& dir) { study::WriteFlightFiles(dir, outcome); });
   if (!o.quiet) {
     fmt::print("{}: {} s simulated in {:.3f} s (x{:.0f} real time), {} samples\n", scenario.name,
                scenario.simulation.duration_s, metrics.wall_s, metrics.realtime_factor, result.samples.size());

@@ -11,7 +11,8 @@
 namespace helitrack {
 
 struct WaypointSettings {
-  std::vector<Vec3> waypoints_ned_m;     ///< at least 2; consecutive ones distinct when times are allocated [m]
+  /// At least 2; consecutive ones distinct when times are allocated. Default: an L of two 4 m legs [m].
+  std::vector<Vec3> waypoints_ned_m = {Vec3(0.0, 0.0, -1.0), Vec3(4.0, 0.0, -1.0), Vec3(4.0, 4.0, -1.0)};
   std::vector<double> segment_times_s;   ///< one per segment; empty: allocated from the speeds below [s]
   double cruise_speed_mps = 2.0;         ///< allocation: trapezoidal speed profile per segment [m/s]
   double acceleration_mps2 = 1.0;        ///< allocation: its acceleration [m/s^2]

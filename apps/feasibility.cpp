@@ -1,26 +1,27 @@
-#include "run_common.hpp"
+#include "feasibility.hpp"
 
 #include <fmt/core.h>
 
-#include <fstream>
-#include <stdexcept>
+#include <string>
+#include <variant>
 
 #include "helitrack/io/config_reader.hpp"
-#include "helitrack/io/results_io.hpp"
 
 namespace helitrack::app {
 
 FeasibilityReport CheckScenarioFeasibility(const io::Scenario& scenario, bool allow_infeasible) {
-  const bool pid = scenario.controller.type == "cascaded_pid";
+  // The limits the controller commands within: the thrust-vector tilt and the main-rotor thrust (a kind without
+  // such limits is checked against the vehicle's thrust alone).
   FeasibilityLimits limits;
-  std::string prefix;
-  if (pid) {
-    const CascadedPidSettings& c = scenario.controller.cascaded_pid;
-    limits = {c.thrust_min_n, c.thrust_max_n, c.tilt_max_rad};
+  limits.thrust_max_n = scenario.vehicle.thrust_main_max_n;
+  limits.tilt_max_rad = 0.5 * kPi;
+  std::string prefix = "vehicle.";
+  const io::ControllerSettings& settings = scenario.controller.settings;
+  if (const auto* pid = std::get_if<CascadedPidSettings>(&settings)) {
+    limits = {pid->thrust_min_n, pid->thrust_max_n, pid->tilt_max_rad};
     prefix = "controller.";
-  } else {
-    const OuterLoopMpcSettings& c = scenario.controller.mpc_backstepping.outer;
-    limits = {c.thrust_min_n, c.thrust_max_n, c.tilt_max_rad};
+  } else if (const auto* mpc = std::get_if<MpcBacksteppingSettings>(&settings)) {
+    limits = {mpc->outer.thrust_min_n, mpc->outer.thrust_max_n, mpc->outer.tilt_max_rad};
     prefix = "controller.outer.";
   }
   const auto trajectory = io::MakeTrajectory(scenario.trajectory);
@@ -52,26 +53,6 @@ nlohmann::json FeasibilityToJson(const FeasibilityReport& r) {
                       {"limit_value", r.limit_value}};
   }
   return j;
-}
-
-RunOutcome FlyScenario(const io::Scenario& scenario, bool allow_infeasible) {
-  const FeasibilityReport feasibility = CheckScenarioFeasibility(scenario, allow_infeasible);
-  const auto trajectory = io::MakeTrajectory(scenario.trajectory);
-  const auto controller = io::MakeController(scenario.vehicle, scenario.controller);
-  RunOutcome outcome;
-  outcome.result = Simulate(scenario.vehicle, scenario.simulation, *trajectory, *controller);
-  outcome.metrics = ComputeMetrics(scenario.vehicle, scenario.simulation, outcome.result);
-  outcome.summary = io::MakeSummary(scenario.resolved, outcome.metrics, outcome.result);
-  outcome.summary["reference_feasibility"] = FeasibilityToJson(feasibility);
-  return outcome;
-}
-
-void WriteRunFiles(const std::filesystem::path& dir, const RunOutcome& outcome) {
-  io::WriteTimeseriesCsv(dir / "timeseries.csv", outcome.result);
-  std::ofstream json(dir / "summary.json");
-  json << outcome.summary.dump(2) << "\n";
-  json.close();
-  if (!json) throw std::runtime_error("cannot write '" + (dir / "summary.json").string() + "'");
 }
 
 }  // namespace helitrack::app

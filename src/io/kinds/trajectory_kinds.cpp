@@ -1,0 +1,174 @@
+// The trajectory kinds: each kind's settings reader beside its factory, and the table that names them.
+#include "helitrack/io/kinds/trajectory_kinds.hpp"
+
+#include <algorithm>
+
+#include "helitrack/io/config_reader.hpp"
+#include "helitrack/io/path_csv.hpp"
+
+namespace helitrack::io {
+namespace {
+
+// ---- helix: the ascending helix of Section V ------------------------------------------------------------------
+
+void ReadHelix(ConfigReader& r, const TrajectoryReadContext&, HelixSettings* s) {
+  r.Read("radius_m", &s->radius_m);
+  r.Read("angular_rate_radps", &s->angular_rate_radps);
+  r.Read("climb_rate_mps", &s->climb_rate_mps);
+  r.Read("center_ned_m", &s->center_ned_m);
+  r.Read("phase_rad", &s->phase_rad);
+  r.Read("yaw_rad", &s->yaw_rad);
+}
+
+std::unique_ptr<Trajectory> MakeHelix(const HelixSettings& s) { return std::make_unique<HelixTrajectory>(s); }
+
+// ---- hover: hold a point -----------------------------------------------------------------------------------------
+
+void ReadHover(ConfigReader& r, const TrajectoryReadContext&, HoverSettings* s) {
+  r.Read("point_ned_m", &s->point_ned_m);
+  r.Read("yaw_rad", &s->yaw_rad);
+}
+
+std::unique_ptr<Trajectory> MakeHover(const HoverSettings& s) {
+  return std::make_unique<HoverTrajectory>(s.point_ned_m, s.yaw_rad);
+}
+
+// ---- line: constant velocity -------------------------------------------------------------------------------------
+
+void ReadLine(ConfigReader& r, const TrajectoryReadContext&, LineSettings* s) {
+  r.Read("point_ned_m", &s->point_ned_m);
+  r.Read("velocity_ned_mps", &s->velocity_ned_mps);
+  r.Read("yaw_rad", &s->yaw_rad);
+}
+
+std::unique_ptr<Trajectory> MakeLine(const LineSettings& s) {
+  return std::make_unique<LineTrajectory>(s.point_ned_m, s.velocity_ned_mps, s.yaw_rad);
+}
+
+void ThrowIf(const ConfigReader& r, const std::optional<std::string>& error) {
+  if (error) throw ConfigError(r.Path(*error));
+}
+
+// ---- lemniscate: figure eight of Gerono ------------------------------------------------------------------------
+
+void ReadLemniscate(ConfigReader& r, const TrajectoryReadContext&, LemniscateSettings* s) {
+  r.Read("size_m", &s->size_m);
+  r.Read("period_s", &s->period_s);
+  r.Read("center_ned_m", &s->center_ned_m);
+  r.Read("heading_rad", &s->heading_rad);
+  r.Read("phase_rad", &s->phase_rad);
+  r.Read("yaw_rad", &s->yaw_rad);
+  ThrowIf(r, ValidateLemniscateSettings(*s));
+}
+
+std::unique_ptr<Trajectory> MakeLemniscate(const LemniscateSettings& s) {
+  return std::make_unique<LemniscateTrajectory>(s);
+}
+
+// ---- orbit: a circle with the nose on the centre ---------------------------------------------------------------
+
+void ReadOrbit(ConfigReader& r, const TrajectoryReadContext&, OrbitSettings* s) {
+  r.Read("center_ned_m", &s->center_ned_m);
+  r.Read("radius_m", &s->radius_m);
+  r.Read("angular_rate_radps", &s->angular_rate_radps);
+  r.Read("phase_rad", &s->phase_rad);
+  ThrowIf(r, ValidateOrbitSettings(*s));
+}
+
+std::unique_ptr<Trajectory> MakeOrbit(const OrbitSettings& s) { return std::make_unique<OrbitTrajectory>(s); }
+
+// ---- pirouette: translation at a constant yaw rate -------------------------------------------------------------
+
+void ReadPirouette(ConfigReader& r, const TrajectoryReadContext&, PirouetteSettings* s) {
+  r.Read("start_ned_m", &s->start_ned_m);
+  r.Read("velocity_ned_mps", &s->velocity_ned_mps);
+  r.Read("initial_yaw_rad", &s->initial_yaw_rad);
+  r.Read("yaw_rate_radps", &s->yaw_rate_radps);
+  ThrowIf(r, ValidatePirouetteSettings(*s));
+}
+
+std::unique_ptr<Trajectory> MakePirouette(const PirouetteSettings& s) {
+  return std::make_unique<PirouetteTrajectory>(s);
+}
+
+// ---- waypoints: minimum-snap route -----------------------------------------------------------------------------
+
+void ReadWaypoints(ConfigReader& r, const TrajectoryReadContext&, WaypointSettings* s) {
+  r.Read("waypoints_ned_m", &s->waypoints_ned_m);
+  r.Read("segment_times_s", &s->segment_times_s);
+  r.Read("cruise_speed_mps", &s->cruise_speed_mps);
+  r.Read("acceleration_mps2", &s->acceleration_mps2);
+  r.Read("start_time_s", &s->start_time_s);
+  r.Read("yaw_rad", &s->yaw_rad);
+  ThrowIf(r, ValidateWaypointSettings(*s));
+}
+
+std::unique_ptr<Trajectory> MakeWaypoints(const WaypointSettings& s) {
+  return std::make_unique<WaypointTrajectory>(s);
+}
+
+// ---- file: a CSV path ------------------------------------------------------------------------------------------
+
+void ReadPathFile(ConfigReader& r, const TrajectoryReadContext& context, PathFileSettings* s) {
+  std::string file;
+  r.Read("path", &file);
+  if (file.empty()) throw ConfigError(r.Path("path") + ": the CSV file of the path is required");
+  s->file = (context.base_dir / file).lexically_normal().string();
+  double yaw = 0.0;
+  r.Read("yaw_rad", &yaw);
+  try {
+    s->samples = ReadPathCsv(s->file);
+  } catch (const ConfigError& e) {
+    throw ConfigError(r.Path("path") + ": " + e.what());
+  }
+  s->samples.default_yaw_rad = yaw;
+}
+
+std::unique_ptr<Trajectory> MakePathFile(const PathFileSettings& s) {
+  return std::make_unique<SampledPathTrajectory>(s.samples);
+}
+
+}  // namespace
+
+void ReadYawSettings(ConfigReader r, double duration_s, YawSettings* y) {
+  r.ReadEnum("mode", &y->mode,
+             {{"trajectory", YawMode::kTrajectory},
+              {"fixed", YawMode::kFixed},
+              {"along_velocity", YawMode::kAlongVelocity},
+              {"towards_point", YawMode::kTowardsPoint},
+              {"schedule", YawMode::kSchedule}});
+  if (y->mode == YawMode::kFixed || y->mode == YawMode::kAlongVelocity || y->mode == YawMode::kTowardsPoint)
+    r.Read("yaw_rad", &y->yaw_rad);
+  if (y->mode == YawMode::kAlongVelocity) r.Read("min_speed_mps", &y->min_speed_mps);
+  if (y->mode == YawMode::kTowardsPoint) {
+    r.Read("point_ned_m", &y->point_ned_m);
+    r.Read("min_distance_m", &y->min_distance_m);
+  }
+  if (y->mode == YawMode::kSchedule) {
+    r.Read("times_s", &y->schedule_times_s);
+    r.Read("yaws_rad", &y->schedule_yaws_rad);
+  }
+  y->unwrap_horizon_s = std::max(duration_s, 0.0) + 1.0;  // the flight and a margin
+  if (const auto error = ValidateYawSettings(*y)) throw ConfigError(r.Path("") + *error);
+  r.Finish();
+}
+
+const TrajectoryKindTable& TrajectoryKinds() {
+  static const TrajectoryKindTable table("trajectory", "helix",
+                                         {
+                                             TrajectoryKindTable::MakeRow("helix", &ReadHelix, &MakeHelix),
+                                             TrajectoryKindTable::MakeRow("hover", &ReadHover, &MakeHover),
+                                             TrajectoryKindTable::MakeRow("line", &ReadLine, &MakeLine),
+                                             TrajectoryKindTable::MakeRow("lemniscate", &ReadLemniscate,
+                                                                          &MakeLemniscate),
+                                             TrajectoryKindTable::MakeRow("orbit", &ReadOrbit, &MakeOrbit),
+                                             TrajectoryKindTable::MakeRow("pirouette", &ReadPirouette,
+                                                                          &MakePirouette),
+                                             TrajectoryKindTable::MakeRow("waypoints", &ReadWaypoints,
+                                                                          &MakeWaypoints),
+                                             TrajectoryKindTable::MakeRow("file", &ReadPathFile, &MakePathFile),
+                                         });
+  return table;
+}
+
+}  // namespace helitrack::io
