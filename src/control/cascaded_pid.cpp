@@ -1,6 +1,9 @@
 #include "helitrack/control/cascaded_pid.hpp"
 
+#include <algorithm>
 #include <cmath>
+
+#include <Eigen/Geometry>
 
 #include <Eigen/LU>
 
@@ -13,6 +16,32 @@ namespace {
 Vec3 ClampAbs(const Vec3& v, const Vec3& limit) { return v.cwiseMax(-limit).cwiseMin(limit); }
 
 }  // namespace
+
+// PX4's AttitudeControl::update (Brescianini, Hehn and D'Andrea, "Nonlinear quadrocopter attitude control", ETH
+// 2013): the reduced attitude qd_red turns the current thrust axis onto the desired one by the shortest rotation;
+// the remaining pure yaw rotation q_mix is scaled by yaw_w = K_yaw / K_roll_pitch before it is added back, and the
+// yaw gain becomes K_roll_pitch, so a small yaw error still sees K_yaw while a large one cannot take the rates from
+// roll and pitch (or drive the tail rotor into its limit by itself). Error 2 Im(q_e) (canonical), per body axis.
+Vec3 AttitudeRateSetpoint(const Mat3& r, const Mat3& r_desired, const Vec3& attitude_p) noexcept {
+  const double roll_pitch_gain = 0.5 * (attitude_p.x() + attitude_p.y());
+  const double yaw_weight = roll_pitch_gain > 0.0 ? std::clamp(attitude_p.z() / roll_pitch_gain, 0.0, 1.0) : 0.0;
+  const Eigen::Quaterniond q(r), qd(r_desired);
+  Eigen::Quaterniond qd_red = Eigen::Quaterniond::FromTwoVectors(r.col(2), r_desired.col(2));
+  if (std::abs(qd_red.x()) > 1.0 - 1e-5 || std::abs(qd_red.y()) > 1.0 - 1e-5) {
+    qd_red = qd;  // thrust axes opposite: the shortest rotation is undefined, use the full attitude
+  } else {
+    qd_red = qd_red * q;
+  }
+  Eigen::Quaterniond q_mix = qd_red.inverse() * qd;
+  if (q_mix.w() < 0.0) q_mix.coeffs() = -q_mix.coeffs();
+  const double mix_w = std::clamp(q_mix.w(), -1.0, 1.0), mix_z = std::clamp(q_mix.z(), -1.0, 1.0);
+  const Eigen::Quaterniond yaw_part(std::cos(yaw_weight * std::acos(mix_w)), 0.0, 0.0,
+                                    std::sin(yaw_weight * std::asin(mix_z)));
+  Eigen::Quaterniond qe = q.inverse() * (qd_red * yaw_part);
+  if (qe.w() < 0.0) qe.coeffs() = -qe.coeffs();
+  const Vec3 gain(attitude_p.x(), attitude_p.y(), yaw_weight > 0.0 ? roll_pitch_gain : attitude_p.z());
+  return gain.cwiseProduct(2.0 * qe.vec());
+}
 
 std::optional<std::string> ValidateCascadedPidSettings(const CascadedPidSettings& s) {
   const ScalarRule scalars[] = {
@@ -122,9 +151,9 @@ ControlStatus CascadedPid::Step(const Measurement& m, const ReferenceSample& ref
   r_desired.col(2) = b3;
   const Mat3 r = RotationBodyToNed(m.euler_rad);
 
-  // Attitude P on the rotation error (body frame), then the body-rate PID with gyroscopic compensation.
-  const Eigen::AngleAxisd error_rotation(Mat3(r.transpose() * r_desired));
-  Vec3 rate_sp = s.attitude_p.cwiseProduct(error_rotation.angle() * error_rotation.axis());
+  // Attitude P on the rotation error with roll and pitch before yaw, then the body-rate PID with gyroscopic
+  // compensation. The yaw feed-forward psi_d_dot is a rate about NED z, R^T e3 in the body frame.
+  Vec3 rate_sp = AttitudeRateSetpoint(r, r_desired, s.attitude_p) + r.row(2).transpose() * ref.yaw_rate_radps;
   rate_sp = ClampAbs(rate_sp, s.rate_max_radps);
   const Vec3 rate_error = rate_sp - m.omega_body_radps;
   const Vec3 rate_error_rate = has_previous_ ? Vec3((rate_error - previous_rate_error_) / dt) : Vec3::Zero();

@@ -91,12 +91,19 @@ ControlStatus MpcBacksteppingController::Step(const Measurement& m, const Refere
   AttitudeCommand command;
   command.euler_desired_rad = outer_command_.euler_desired_rad;
   command.euler_rate_desired_radps = euler_desired_rate_;
+  // psi_d at the inner rate: the reference's yaw rather than the one held since the last outer sample, so a yawing
+  // reference (orbit, pirouette) is not a 10 Hz staircase for the tail rotor. The MPC's roll/pitch were extracted
+  // at the held psi_d (eq 16); the rotation between the two is psi_d_dot times less than one outer period.
+  if (std::isfinite(reference.yaw_rad) && std::isfinite(reference.yaw_rate_radps) && IsUsable(outer_status)) {
+    command.euler_desired_rad.z() = reference.yaw_rad;
+    command.euler_rate_desired_radps.z() = reference.yaw_rate_radps;
+  }
   command.thrust_main_n = outer_command_.thrust_main_n;
   BacksteppingOutput inner_output;
   const ControlStatus inner_status = inner_.Update(attitude, command, &inner_output);
 
   output->inputs = inner_output.inputs;
-  output->euler_desired_rad = outer_command_.euler_desired_rad;
+  output->euler_desired_rad = command.euler_desired_rad;
   output->saturated = inner_output.saturated || outer_command_.thrust_saturated || outer_command_.tilt_saturated;
   ControlStatus status = Worse(outer_status, inner_status);
   if (status == ControlStatus::kOk && output->saturated) status = ControlStatus::kSaturated;

@@ -32,6 +32,10 @@ struct CascadedPidSettings {
   double thrust_tail_max_n = 27.0;                  ///< |T_T| limit [N]
 };
 
+/// The attitude loop's body-rate setpoint [rad/s] for the attitude R (body to NED) and the desired R_d: PX4's
+/// reduced-attitude control, roll and pitch before yaw (cascaded_pid.cpp). Small errors: K .* (rotation vector).
+Vec3 AttitudeRateSetpoint(const Mat3& r, const Mat3& r_desired, const Vec3& attitude_p) noexcept;
+
 /// Returns a one-line message naming the first invalid setting, or nothing.
 std::optional<std::string> ValidateCascadedPidSettings(const CascadedPidSettings& settings);
 
