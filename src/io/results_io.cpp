@@ -38,6 +38,16 @@ nlohmann::json MetricsToJson(const RunMetrics& m) {
   j["T_T_min_N"] = m.T_T_min_N;
   j["T_T_max_N"] = m.T_T_max_N;
   j["saturated_fraction"] = m.saturated_fraction;
+  // Tracking cost per input (sim/metrics.hpp InputCost), in the input's unit.
+  const auto cost = [](const InputCost& c, const char* unit) {
+    return nlohmann::json{{std::string("rms_from_trim_") + unit, c.rms_from_trim},
+                          {std::string("travel_") + unit + "_per_s", c.travel_per_s},
+                          {"on_limit_fraction", c.on_limit_fraction}};
+  };
+  j["input_cost"] = {{"T_M", cost(m.thrust_main, "N")},
+                     {"T_T", cost(m.thrust_tail, "N")},
+                     {"a", cost(m.tilt_lon, "rad")},
+                     {"b", cost(m.tilt_lat, "rad")}};
   j["inputs_within_limits"] = m.inputs_within_limits;
   j["all_finite"] = m.all_finite;
   j["failed"] = m.failed;

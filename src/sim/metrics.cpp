@@ -1,12 +1,45 @@
 #include "helitrack/sim/metrics.hpp"
 
 #include <algorithm>
+#include <array>
 #include <cmath>
 #include <limits>
 
 #include "helitrack/math/statistics.hpp"
+#include "helitrack/model/trim.hpp"
 
 namespace helitrack {
+namespace {
+
+// Accumulates one input's cost sample by sample.
+class InputCostAccumulator {
+ public:
+  InputCostAccumulator(double trim, double lower, double upper) : trim_(trim), lower_(lower), upper_(upper) {}
+  void Add(double u) {
+    sum_sq_ += (u - trim_) * (u - trim_);
+    if (count_ > 0) travel_ += std::abs(u - previous_);
+    const double slack = 1e-6 * std::max(std::abs(lower_), std::abs(upper_));
+    if (u <= lower_ + slack || u >= upper_ - slack) ++on_limit_;
+    previous_ = u;
+    ++count_;
+  }
+  InputCost Finish(double duration_s) const {
+    InputCost c;
+    if (count_ == 0) return c;
+    c.rms_from_trim = std::sqrt(sum_sq_ / static_cast<double>(count_));
+    c.travel_per_s = duration_s > 0.0 ? travel_ / duration_s : 0.0;
+    c.on_limit_fraction = static_cast<double>(on_limit_) / static_cast<double>(count_);
+    return c;
+  }
+
+ private:
+  double trim_, lower_, upper_;
+  double sum_sq_ = 0.0, travel_ = 0.0, previous_ = 0.0;
+  long count_ = 0, on_limit_ = 0;
+};
+
+}  // namespace
+
 RunMetrics ComputeMetrics(const HelicopterParameters& params, const SimulationSettings& settings,
                           const SimulationResult& result) {
   RunMetrics m;
@@ -25,6 +58,11 @@ RunMetrics ComputeMetrics(const HelicopterParameters& params, const SimulationSe
   m.T_M_min_N = m.T_T_min_N = std::numeric_limits<double>::infinity();
   m.T_M_max_N = m.T_T_max_N = -std::numeric_limits<double>::infinity();
   constexpr double kLimitSlack = 1e-9;
+  const HoverTrim trim = SolveHoverTrim(params, settings.plant.force_model);
+  InputCostAccumulator cost_main(trim.inputs.thrust_main_n, 0.0, params.thrust_main_max_n);
+  InputCostAccumulator cost_tail(trim.inputs.thrust_tail_n, -params.thrust_tail_max_n, params.thrust_tail_max_n);
+  InputCostAccumulator cost_lon(trim.inputs.tilt_lon_rad, -params.tilt_max_rad, params.tilt_max_rad);
+  InputCostAccumulator cost_lat(trim.inputs.tilt_lat_rad, -params.tilt_max_rad, params.tilt_max_rad);
   for (const SimulationSample& s : samples) {
     const double e = (s.state.position_ned_m - s.reference.position_ned_m).norm();
     const RotorInputs& u = s.output.inputs;
@@ -47,6 +85,10 @@ RunMetrics ComputeMetrics(const HelicopterParameters& params, const SimulationSe
     m.T_T_min_N = std::min(m.T_T_min_N, u.thrust_tail_n);
     m.T_T_max_N = std::max(m.T_T_max_N, u.thrust_tail_n);
     if (s.output.saturated) ++n_saturated;
+    cost_main.Add(u.thrust_main_n);
+    cost_tail.Add(u.thrust_tail_n);
+    cost_lon.Add(u.tilt_lon_rad);
+    cost_lat.Add(u.tilt_lat_rad);
     const bool inside = u.thrust_main_n >= -kLimitSlack && u.thrust_main_n <= params.thrust_main_max_n + kLimitSlack &&
                         std::abs(u.tilt_lon_rad) <= params.tilt_max_rad + kLimitSlack &&
                         std::abs(u.tilt_lat_rad) <= params.tilt_max_rad + kLimitSlack &&
@@ -67,6 +109,11 @@ RunMetrics ComputeMetrics(const HelicopterParameters& params, const SimulationSe
     }  // else: never recovered within the run, left empty
   }
   m.saturated_fraction = static_cast<double>(n_saturated) / n;
+  const double duration = t_end - samples.front().time_s;
+  m.thrust_main = cost_main.Finish(duration);
+  m.thrust_tail = cost_tail.Finish(duration);
+  m.tilt_lon = cost_lon.Finish(duration);
+  m.tilt_lat = cost_lat.Finish(duration);
   m.controller_step_us_p50 = Quantile(result.controller_step_us, 0.50);
   m.controller_step_us_p99 = Quantile(result.controller_step_us, 0.99);
   m.wall_s = result.wall_s;
