@@ -47,6 +47,8 @@ int RunCli(int argc, char** argv) {
   run_cmd->add_option("--out", run.out_dir, "Results folder (default: results/<scenario name>)");
   AddOverrides(run_cmd, &run.overrides, "Override a setting by its dotted path, KEY=VALUE (repeatable)");
   run_cmd->add_flag("--quiet", run.quiet, "Print nothing on success");
+  run_cmd->add_flag("--allow-infeasible", run.allow_infeasible,
+                    "Fly a reference beyond the controller's thrust or tilt limit (marked in summary.json)");
 
   CompareCliOptions compare;
   CLI::App* compare_cmd =
@@ -58,6 +60,8 @@ int RunCli(int argc, char** argv) {
   compare_cmd->add_option("--out", compare.out_dir, "Results folder (default: results/compare_<scenario name>)");
   AddOverrides(compare_cmd, &compare.overrides, "Override a scenario setting, KEY=VALUE (repeatable)");
   AddStudyOptions(compare_cmd, &compare.jobs, &compare.quiet);
+  compare_cmd->add_flag("--allow-infeasible", compare.allow_infeasible,
+                        "Fly a reference beyond a controller's thrust or tilt limit (marked in summary.json)");
 
   RobustnessCliOptions robustness;
   CLI::App* robustness_cmd = app.add_subcommand(
@@ -96,11 +100,26 @@ int RunCli(int argc, char** argv) {
                            "Fly over the ranks of mpirun/srun: rank 0 hands out flights and writes (docs/scale.md)");
 #endif
 
+  SuiteCliOptions suite;
+  CLI::App* suite_cmd =
+      app.add_subcommand("suite", "Fly every scenario of a folder with every controller and tabulate the metrics");
+  suite_cmd->add_option("suite_dir", suite.suite_dir, "Folder of scenario files, e.g. config/suite")->required();
+  suite_cmd->add_option("--controllers", suite.controller_files, "Controller YAML files (each replaces the scenario's)")
+      ->required();
+  suite_cmd->add_option("--out", suite.out_dir, "Results folder (default: results/suite_<folder name>)");
+  AddOverrides(suite_cmd, &suite.overrides, "Override a setting of every scenario, KEY=VALUE (repeatable)");
+  suite_cmd->add_flag("--allow-infeasible", suite.allow_infeasible,
+                      "Fly references beyond a controller's thrust or tilt limit (marked in suite.json)");
+  suite_cmd->add_flag("--timeseries", suite.timeseries,
+                      "Also write each flight's timeseries.csv and summary.json (<scenario>/<controller>/)");
+  AddStudyOptions(suite_cmd, &suite.jobs, &suite.quiet);
+
   const std::vector<std::pair<CLI::App*, std::function<int()>>> commands = {
       {trim_cmd, [&] { return RunTrim(trim); }},
       {run_cmd, [&] { return RunScenario(run); }},
       {compare_cmd, [&] { return RunCompare(compare); }},
       {robustness_cmd, [&] { return RunRobustness(robustness); }},
+      {suite_cmd, [&] { return RunSuite(suite); }},
   };
 
   try {

@@ -22,6 +22,7 @@ struct RunCliOptions {
   std::string out_dir;
   std::vector<std::string> overrides;
   bool quiet = false;
+  bool allow_infeasible = false;  ///< fly a reference beyond the controller's thrust/tilt limits (marked)
 };
 
 struct CompareCliOptions {
@@ -31,6 +32,7 @@ struct CompareCliOptions {
   std::vector<std::string> overrides;
   int jobs = 0;        ///< worker threads; 0: every core
   bool quiet = false;  ///< no progress line, nothing printed on success
+  bool allow_infeasible = false;
 };
 
 struct RobustnessCliOptions {
@@ -50,7 +52,19 @@ struct RobustnessCliOptions {
   bool quiet = false;       ///< no progress line, nothing printed on success
 };
 
+struct SuiteCliOptions {
+  std::string suite_dir;                      ///< a folder of scenario files (*.yaml), e.g. config/suite
+  std::vector<std::string> controller_files;  ///< each replaces every scenario's controller
+  std::string out_dir;
+  std::vector<std::string> overrides;
+  bool allow_infeasible = false;
+  bool timeseries = false;  ///< also write each flight's timeseries.csv and summary.json (<scenario>/<controller>/)
+  int jobs = 0;             ///< worker threads; 0: every core
+  bool quiet = false;       ///< no progress line, nothing printed on success
+};
+
 int RunTrim(const TrimCliOptions& options);
+int RunSuite(const SuiteCliOptions& options);
 int RunRobustness(const RobustnessCliOptions& options);
 int RunScenario(const RunCliOptions& options);
 int RunCompare(const CompareCliOptions& options);

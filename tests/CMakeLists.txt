@@ -46,3 +46,10 @@ if(TARGET helitrack_mpi)
                    -DWORK_DIR=${PROJECT_BINARY_DIR}/mpi_check
                    -P ${CMAKE_CURRENT_SOURCE_DIR}/mpi/mpi_identity.cmake)
 endif()
+
+# The figure scripts (tools/*.py) against small results, with the system interpreter that has matplotlib and pytest.
+find_program(HELITRACK_SYSTEM_PYTHON NAMES python3 PATHS /usr/bin NO_DEFAULT_PATH)
+if(HELITRACK_SYSTEM_PYTHON)
+  add_test(NAME plot_suite_py COMMAND ${HELITRACK_SYSTEM_PYTHON} -m pytest -q ${CMAKE_CURRENT_SOURCE_DIR}/tools/test_plot_suite.py
+           WORKING_DIRECTORY ${PROJECT_SOURCE_DIR})
+endif()
