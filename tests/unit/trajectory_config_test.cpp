@@ -56,9 +56,9 @@ TEST(TrajectoryConfig, EveryTypeLoadsIntoTheTrajectoryItNames) {
   EXPECT_DOUBLE_EQ(pirouette->Sample(2.0).yaw_rad, 1.0);
   const auto route = Load(dir, "{type: waypoints, waypoints_ned_m: [[0, 0, -2], [4, 0, -2], [4, 4, -2]], "
                                "segment_times_s: [3, 3], yaw: {mode: along_velocity}}");
-  EXPECT_LT((route->Sample(3.0).position_ned_m - Vec3(4, 0, -2)).norm(), 1e-9);
-  EXPECT_NEAR(route->Sample(1.5).yaw_rad, 0.0, 0.3);      // flying north (curving a little towards the corner)
-  EXPECT_NEAR(route->Sample(4.5).yaw_rad, kPi / 2, 0.3);  // then east, after the corner
+  EXPECT_LT((route->Sample(4.0).position_ned_m - Vec3(4, 0, -2)).norm(), 1e-9);  // held 1 s, then 3 s a leg
+  EXPECT_NEAR(route->Sample(2.5).yaw_rad, 0.0, 0.3);      // flying north (curving a little towards the corner)
+  EXPECT_NEAR(route->Sample(5.5).yaw_rad, kPi / 2, 0.3);  // then east, after the corner
 
   dir.Write("path.csv", "# a logged path\ntime_s,x_m,y_m,z_m,yaw_rad\n0,0,0,-2,3.1\n1,1,0,-2,-3.1\n2,2,0,-2,-3.0\n"
                         "3,3,0,-2,-2.9\n");

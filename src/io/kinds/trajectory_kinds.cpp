@@ -94,6 +94,9 @@ std::unique_ptr<Trajectory> MakePirouette(const PirouetteSettings& s) {
 // ---- waypoints: minimum-snap route -----------------------------------------------------------------------------
 
 void ReadWaypoints(ConfigReader& r, const TrajectoryReadContext&, WaypointSettings* s) {
+  // A scenario's route holds its first waypoint for 1 s by default: the start is a snap discontinuity (rest, then the
+  // septic's snap), kept apart from t = 0 where the flight and its initial transient begin.
+  s->start_time_s = 1.0;
   r.Read("waypoints_ned_m", &s->waypoints_ned_m);
   r.Read("segment_times_s", &s->segment_times_s);
   r.Read("cruise_speed_mps", &s->cruise_speed_mps);
