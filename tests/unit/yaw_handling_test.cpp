@@ -97,9 +97,13 @@ struct ControllerCase {
 // Both controller types: the paper's and the tuned MPC + backstepping (the robust and constrained files differ from
 // these in outer-loop weights and limits only, not in yaw handling), and the cascaded PID.
 const std::vector<ControllerCase> kControllers = {
-    {"mpc_backstepping_paper.yaml", 9.0, 9.0, 9.0},
-    {"mpc_backstepping_tuned.yaml", 9.0, 9.0, 9.0},
-    {"cascaded_pid.yaml", 9.0, 9.0, 9.0},
+    // measured: 0.876 m; 0.083 (paper) / 0.275 (full) m; 0.200 rad (the ramp lag of the backstepping without the
+    // eta_d_dot feed-forward, docs/inner-loop.md). The deviation is twice its steady offset (0.46 m) turned round.
+    {"mpc_backstepping_paper.yaml", 1.0, 0.35, 0.25},
+    // measured: 0.139 m; 0.017 / 0.085 m; 0.0000 rad
+    {"mpc_backstepping_tuned.yaml", 0.18, 0.11, 0.01},
+    // measured: 0.212 m; 0.031 / 0.151 m; 0.0005 rad
+    {"cascaded_pid.yaml", 0.26, 0.19, 0.01},
 };
 
 TEST(YawHandling, EveryControllerHoldsPositionThroughYawStepsAcrossPi) {
