@@ -21,6 +21,7 @@ namespace {
 constexpr double kDegree = kPi / 180.0;
 constexpr double kInitialYawRad = 170.0 * kDegree;  // a step of +-(>= 10 deg) from here crosses +-pi
 constexpr double kStepTimeS = 1.0;
+constexpr double kYawOvershootRad = 0.15;  // overshoot allowed beyond the short-way step
 const Vec3 kHoverPoint(0.0, 0.0, -1.0);
 
 // Hover at a point; the yaw reference jumps at kStepTimeS (a true step: the worst case for the yaw loop).
@@ -43,6 +44,7 @@ struct Flight {
   double max_position_error_m = 0.0;
   double final_yaw_error_rad = 0.0;
   double max_error_after_start_m = 0.0;  // from 2 s on
+  double max_yaw_excursion_rad = 0.0;     // max |psi(t) - psi(0)|: which way round it turned
   bool inputs_within_limits = false;
   bool failed = true;
 };
@@ -65,6 +67,8 @@ Flight Fly(const io::Scenario& sc, const Trajectory& reference) {
   f.max_position_error_m = m.max_pos_error_m;
   for (const SimulationSample& sample : r.samples) {
     f.positions_ned_m.push_back(sample.state.position_ned_m);
+    f.max_yaw_excursion_rad = std::max(f.max_yaw_excursion_rad,
+                                       std::abs(sample.state.euler_rad.z() - r.samples.front().state.euler_rad.z()));
     if (sample.time_s >= 2.0)
       f.max_error_after_start_m = std::max(
           f.max_error_after_start_m, (sample.state.position_ned_m - sample.reference.position_ned_m).norm());
@@ -114,13 +118,17 @@ TEST(YawHandling, EveryControllerHoldsPositionThroughYawStepsAcrossPi) {
       const double bound = std::string(fidelity) == "paper" ? 1e-3 : c.step_full_m;
       double worst = 0.0;
       for (const double step_deg : {90.0, -90.0, 179.0, -179.0, 181.0, -181.0}) {
-        const YawStep step(kInitialYawRad, kInitialYawRad + step_deg * kDegree);
+        // The target as a user writes it, in (-pi, pi]: 170 + 181 = -9 degrees. The controller must turn the short
+        // way (-179 degrees), never the 181 or 270 degrees an unwrapped yaw error asks for.
+        const YawStep step(kInitialYawRad, WrapAngle(kInitialYawRad + step_deg * kDegree));
         const Flight f = Fly(sc, step);
         ASSERT_FALSE(f.failed) << c.file << " " << fidelity << " step " << step_deg;
         EXPECT_TRUE(f.inputs_within_limits) << c.file << " " << fidelity << " step " << step_deg;
         const double deviation = MaxDeviation(f, hold);
         EXPECT_LT(deviation, bound) << c.file << " " << fidelity << " step " << step_deg;
         EXPECT_LT(std::abs(f.final_yaw_error_rad), 0.02) << c.file << " " << fidelity << " step " << step_deg;
+        EXPECT_LT(f.max_yaw_excursion_rad, std::abs(WrapAngle(step_deg * kDegree)) + kYawOvershootRad)
+            << c.file << " " << fidelity << " step " << step_deg << ": turned the long way";
         worst = std::max(worst, deviation);
       }
       std::printf("[ measured ] %s %s: yaw steps move the vehicle by at most %.4f m (hold flight: max error %.4f m)\n",
