@@ -7,6 +7,7 @@
 #include <vector>
 
 #include "commands.hpp"
+#include "feasibility.hpp"
 #include "helitrack/io/results_io.hpp"
 #include "helitrack/io/scenario_io.hpp"
 #include "helitrack/io/work_limits.hpp"
@@ -23,6 +24,8 @@ int RunCompare(const CompareCliOptions& o) {
     for (const std::string& file : o.controller_files) {
       const io::Scenario s = io::LoadScenario(o.scenario_file, {o.overrides, file});
       if (!o.allow_large_work) io::CheckWorkLimits(s);
+      // Every controller's reference limits before anything is flown.
+      CheckScenarioFeasibility(s, o.allow_infeasible);
       inputs.insert(inputs.end(), s.input_files.begin(), s.input_files.end());
       name = s.name;
     }

@@ -23,6 +23,7 @@ struct RunCliOptions {
   std::vector<std::string> overrides;
   bool quiet = false;
   bool allow_large_work = false;  ///< lift the work limits of io/work_limits.hpp
+  bool allow_infeasible = false;  ///< fly a reference beyond the controller's thrust/tilt limits (marked)
 };
 
 struct CompareCliOptions {
@@ -33,6 +34,7 @@ struct CompareCliOptions {
   int jobs = 0;        ///< worker threads; 0: every core
   bool quiet = false;  ///< no progress line, nothing printed on success
   bool allow_large_work = false;
+  bool allow_infeasible = false;
 };
 
 struct RobustnessCliOptions {
@@ -53,7 +55,20 @@ struct RobustnessCliOptions {
   bool allow_large_work = false;
 };
 
+struct SuiteCliOptions {
+  std::string suite_dir;                      ///< a folder of scenario files (*.yaml), e.g. config/suite
+  std::vector<std::string> controller_files;  ///< each replaces every scenario's controller
+  std::string out_dir;
+  std::vector<std::string> overrides;
+  bool allow_infeasible = false;
+  bool allow_large_work = false;
+  bool timeseries = false;  ///< also write each flight's timeseries.csv and summary.json (<scenario>/<controller>/)
+  int jobs = 0;             ///< worker threads; 0: every core
+  bool quiet = false;       ///< no progress line, nothing printed on success
+};
+
 int RunTrim(const TrimCliOptions& options);
+int RunSuite(const SuiteCliOptions& options);
 int RunRobustness(const RobustnessCliOptions& options);
 int RunScenario(const RunCliOptions& options);
 int RunCompare(const CompareCliOptions& options);

@@ -144,7 +144,9 @@ Scenario LoadScenarioFromRoot(YAML::Node root, const std::string& path, const fs
   ReadState(r.Child("initial_state"), &sc.simulation.initial_state);
   {
     ConfigReader tr = r.Child("trajectory");
-    sc.trajectory.settings = TrajectoryKinds().Read(tr, NoContext{});
+    // yaw: is common to every kind, read before the kind's row (which finishes the section).
+    if (tr.Has("yaw")) ReadYawSettings(tr.Child("yaw"), sc.simulation.duration_s, &sc.trajectory.yaw);
+    sc.trajectory.settings = TrajectoryKinds().Read(tr, TrajectoryReadContext{base_dir});
   }
   {
     ConfigReader wr = r.Child("wind");
@@ -228,7 +230,11 @@ Scenario LoadScenarioFromText(const std::string& text, const std::string& base_d
   return LoadScenarioFromRoot(root, source_name, fs::path(base_dir), options);
 }
 
-std::unique_ptr<Trajectory> MakeTrajectory(const TrajectoryConfig& c) { return TrajectoryKinds().Make(c.settings); }
+std::unique_ptr<Trajectory> MakeTrajectory(const TrajectoryConfig& c) {
+  std::unique_ptr<Trajectory> trajectory = TrajectoryKinds().Make(c.settings);
+  if (c.yaw.mode == YawMode::kTrajectory) return trajectory;
+  return std::make_unique<YawedTrajectory>(std::move(trajectory), c.yaw);
+}
 
 std::unique_ptr<TrackingController> MakeController(const HelicopterParameters& vehicle, const ControllerConfig& c) {
   return ControllerKinds().Make(c.settings, vehicle);

@@ -1,11 +1,13 @@
 #include "helitrack/sim/metrics.hpp"
 
 #include <algorithm>
+#include <array>
 #include <cmath>
 #include <limits>
 
 #include "helitrack/math/rotation.hpp"
 #include "helitrack/math/statistics.hpp"
+#include "helitrack/model/trim.hpp"
 
 namespace helitrack {
 
@@ -13,10 +15,42 @@ namespace {
 constexpr double kLastWindowS = 10.0;  ///< rms_pos_error_last10s_m: the final 10 s of the run
 constexpr double kTimeSlackS = 1e-9;
 constexpr double kLimitSlack = 1e-9;
+
+HoverTrim TrimOf(const HelicopterParameters& params, const SimulationSettings& settings) {
+  return SolveHoverTrim(params, settings.plant.force_model);
+}
 }  // namespace
 
+void InputCostAccumulator::Add(double u) {
+  sum_sq_ += (u - trim_) * (u - trim_);
+  if (count_ > 0) travel_ += std::abs(u - previous_);
+  const double slack = 1e-6 * std::max(std::abs(lower_), std::abs(upper_));
+  if (u <= lower_ + slack || u >= upper_ - slack) ++on_limit_;
+  previous_ = u;
+  ++count_;
+}
+
+InputCost InputCostAccumulator::Finish(double duration_s) const {
+  InputCost c;
+  if (count_ == 0) return c;
+  c.rms_from_trim = std::sqrt(sum_sq_ / static_cast<double>(count_));
+  c.travel_per_s = duration_s > 0.0 ? travel_ / duration_s : 0.0;
+  c.on_limit_fraction = static_cast<double>(on_limit_) / static_cast<double>(count_);
+  return c;
+}
+
 MetricsAccumulator::MetricsAccumulator(const HelicopterParameters& params, const SimulationSettings& settings)
-    : params_(params), gust_(settings.gust), sensing_active_(settings.sensing.Active()) {
+    : MetricsAccumulator(params, settings, TrimOf(params, settings)) {}
+
+MetricsAccumulator::MetricsAccumulator(const HelicopterParameters& params, const SimulationSettings& settings,
+                                       const HoverTrim& trim)
+    : params_(params),
+      gust_(settings.gust),
+      cost_main_(trim.inputs.thrust_main_n, 0.0, params.thrust_main_max_n),
+      cost_tail_(trim.inputs.thrust_tail_n, -params.thrust_tail_max_n, params.thrust_tail_max_n),
+      cost_lon_(trim.inputs.tilt_lon_rad, -params.tilt_max_rad, params.tilt_max_rad),
+      cost_lat_(trim.inputs.tilt_lat_rad, -params.tilt_max_rad, params.tilt_max_rad),
+      sensing_active_(settings.sensing.Active()) {
   m_.T_M_min_N = m_.T_T_min_N = std::numeric_limits<double>::infinity();
   m_.T_M_max_N = m_.T_T_max_N = -std::numeric_limits<double>::infinity();
 }
@@ -48,6 +82,10 @@ void MetricsAccumulator::Add(const SimulationSample& s) {
   m.T_T_min_N = std::min(m.T_T_min_N, u.thrust_tail_n);
   m.T_T_max_N = std::max(m.T_T_max_N, u.thrust_tail_n);
   if (s.output.saturated) ++n_saturated_;
+  cost_main_.Add(u.thrust_main_n);
+  cost_tail_.Add(u.thrust_tail_n);
+  cost_lon_.Add(u.tilt_lon_rad);
+  cost_lat_.Add(u.tilt_lat_rad);
   const bool inside = u.thrust_main_n >= -kLimitSlack && u.thrust_main_n <= params_.thrust_main_max_n + kLimitSlack &&
                       std::abs(u.tilt_lon_rad) <= params_.tilt_max_rad + kLimitSlack &&
                       std::abs(u.tilt_lat_rad) <= params_.tilt_max_rad + kLimitSlack &&
@@ -106,6 +144,11 @@ RunMetrics MetricsAccumulator::Finish(const SimulationResult& result) const {
     }  // else: never recovered within the run, left empty
   }
   m.saturated_fraction = static_cast<double>(n_saturated_) / n;
+  const double duration = t_end - first_time_s_;
+  m.thrust_main = cost_main_.Finish(duration);
+  m.thrust_tail = cost_tail_.Finish(duration);
+  m.tilt_lon = cost_lon_.Finish(duration);
+  m.tilt_lat = cost_lat_.Finish(duration);
   m.controller_step_us_p50 = Quantile(result.controller_step_us, 0.50);
   m.controller_step_us_p99 = Quantile(result.controller_step_us, 0.99);
   m.wall_s = result.wall_s;

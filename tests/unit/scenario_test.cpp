@@ -256,12 +256,13 @@ TEST(RunCli, WritesTimeseriesAndSummaryWholeAndReplacesOldResults) {
 }
 
 TEST(RunCli, DivergedRunWritesWhatItHasMarkedFailedAndExitsOne) {
-  // A tiny thrust ceiling cannot hold the weight: the vehicle falls until the divergence bound.
+  // A tiny thrust ceiling cannot hold the weight: the vehicle falls until the divergence bound. The reference check
+  // would refuse it before flight; --allow-infeasible flies it anyway.
   const test::ScratchDir dir("run_diverged");
   const fs::path out = dir.path() / "results";
   const test::CommandResult r = test::RunCommand(
       kCli + " run " + kPaperScenario +
-      " --set controller.outer.thrust_max_n=10 --set divergence_position_error_m=5 --out " + out.string());
+      " --allow-infeasible --set controller.outer.thrust_max_n=10 --set divergence_position_error_m=5 --out " + out.string());
   EXPECT_EQ(r.exit_code, 1) << r.output;
   const nlohmann::json summary = nlohmann::json::parse(std::ifstream(out / "summary.json"));
   EXPECT_TRUE(summary["metrics"]["failed"].get<bool>());

@@ -27,6 +27,9 @@ class OutputError : public std::runtime_error {
 
 /// The metrics as JSON (keys of the summary's "metrics" and "timing" objects).
 nlohmann::json MetricsToJson(const RunMetrics& metrics);
+/// The inverse of MetricsToJson (timing fields, not in it, stay zero). Throws std::runtime_error naming the first
+/// key that is missing or of the wrong type, or when `json` holds keys MetricsToJson would not write.
+RunMetrics MetricsFromJson(const nlohmann::json& json);
 
 /// The summary document: scenario as resolved, metrics, timing, failure.
 nlohmann::json MakeSummary(const nlohmann::json& resolved_scenario, const RunMetrics& metrics,

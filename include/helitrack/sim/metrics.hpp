@@ -5,9 +5,18 @@
 #include <utility>
 
 #include "helitrack/model/parameters.hpp"
+#include "helitrack/model/trim.hpp"
 #include "helitrack/sim/simulation.hpp"
 
 namespace helitrack {
+
+/// What one rotor input costs over a run: how far it works from hover, how much the servo travels, how often it sits
+/// on the vehicle's limit (a controller that buys tracking with chatter shows here, not in the position error).
+struct InputCost {
+  double rms_from_trim = 0.0;      ///< RMS of u - u_trim (hover trim of the simulated force model) [input units]
+  double travel_per_s = 0.0;       ///< total variation sum |u_k - u_(k-1)| over the run's duration [units/s]
+  double on_limit_fraction = 0.0;  ///< share of samples within 1e-6 (relative) of a vehicle limit
+};
 
 /// How well the estimator knew the state the controller flew on (docs/sensing.md): RMS over the controller samples
 /// after alignment of estimate minus truth, and what it did with its measurements.
@@ -35,6 +44,10 @@ struct RunMetrics {
   double T_T_min_N = 0.0;
   double T_T_max_N = 0.0;
   double saturated_fraction = 0.0;  ///< share of controller samples in which a limit was applied
+  InputCost thrust_main;  ///< T_M [N]; limits 0 and thrust_main_max_n
+  InputCost thrust_tail;  ///< T_T [N]; limits +-thrust_tail_max_n
+  InputCost tilt_lon;     ///< a [rad]; limits +-tilt_max_rad
+  InputCost tilt_lat;     ///< b [rad]; limits +-tilt_max_rad
   bool inputs_within_limits = true;  ///< every commanded input inside the vehicle limits
   bool all_finite = true;
   bool failed = false;
@@ -53,9 +66,25 @@ RunMetrics ComputeMetrics(const HelicopterParameters& params, const SimulationSe
 /// ComputeMetrics one sample at a time, for a run whose samples are streamed rather than kept
 /// (SimulateOptions::keep_samples = false): it holds only the samples of the last 10 s. ComputeMetrics is this
 /// accumulator over result.samples, so both give the same figures.
+/// One input's InputCost, accumulated sample by sample.
+class InputCostAccumulator {
+ public:
+  InputCostAccumulator(double trim, double lower, double upper) : trim_(trim), lower_(lower), upper_(upper) {}
+  void Add(double u);
+  /// The cost of the samples added over a run of `duration_s`.
+  InputCost Finish(double duration_s) const;
+
+ private:
+  double trim_, lower_, upper_;
+  double sum_sq_ = 0.0, travel_ = 0.0, previous_ = 0.0;
+  long count_ = 0, on_limit_ = 0;
+};
+
 class MetricsAccumulator {
  public:
   MetricsAccumulator(const HelicopterParameters& params, const SimulationSettings& settings);
+  /// With the hover trim of the simulated force model already solved (the input costs' reference).
+  MetricsAccumulator(const HelicopterParameters& params, const SimulationSettings& settings, const HoverTrim& trim);
   /// The next logged sample, in time order.
   void Add(const SimulationSample& sample);
   /// The metrics of the samples added; failure, controller step times and wall time come from `result`.
@@ -71,6 +100,8 @@ class MetricsAccumulator {
   long n_saturated_ = 0;
   std::optional<double> last_time_above_;      ///< last sample after onset with error >= threshold
   std::deque<std::pair<double, double>> last_window_;  ///< (time, error^2) of the last 10 s
+  // Input costs against the hover trim of the simulated force model; limits as in RunMetrics.
+  InputCostAccumulator cost_main_, cost_tail_, cost_lon_, cost_lat_;
   // Estimation error sums (sensing active), over the samples after alignment.
   bool sensing_active_ = false;
   Vec3 est_position_sq_ = Vec3::Zero();
