@@ -89,6 +89,18 @@ target_link_libraries(helitrack_study PUBLIC helitrack_io Threads::Threads
 target_compile_definitions(helitrack_study PRIVATE HELITRACK_VERSION="${PROJECT_VERSION}")
 set_target_properties(helitrack_study PROPERTIES POSITION_INDEPENDENT_CODE ON)  # linked into the Python module
 
+# Tuning: controller settings found by optimisation over studies (NLopt: CRS2-LM then BOBYQA; docs/tuning.md).
+find_package(NLopt REQUIRED)
+file(GLOB_RECURSE HELITRACK_TUNE_SOURCES CONFIGURE_DEPENDS src/tune/*.cpp)
+add_library(helitrack_tune STATIC ${HELITRACK_TUNE_SOURCES})
+add_library(helitrack::helitrack_tune ALIAS helitrack_tune)
+target_include_directories(helitrack_tune PUBLIC
+  $<BUILD_INTERFACE:${CMAKE_CURRENT_SOURCE_DIR}/include>
+  $<INSTALL_INTERFACE:${CMAKE_INSTALL_INCLUDEDIR}>)
+target_link_libraries(helitrack_tune PUBLIC helitrack_study NLopt::nlopt
+                      PRIVATE fmt::fmt yaml-cpp $<BUILD_INTERFACE:helitrack_warnings>)
+set_target_properties(helitrack_tune PROPERTIES POSITION_INDEPENDENT_CODE ON)
+
 # MPI study runner (optional): rank 0 hands out flights, gathers and writes (docs/scale.md).
 if(HELITRACK_WITH_MPI)
   set(MPI_CXX_SKIP_MPICXX ON)  # the C API only: no deprecated C++ bindings
@@ -108,7 +120,7 @@ file(GLOB HELITRACK_APP_SOURCES CONFIGURE_DEPENDS apps/*.cpp)
 add_executable(helitrack_cli ${HELITRACK_APP_SOURCES})
 set_target_properties(helitrack_cli PROPERTIES OUTPUT_NAME helitrack)
 target_compile_definitions(helitrack_cli PRIVATE HELITRACK_VERSION="${PROJECT_VERSION}")
-target_link_libraries(helitrack_cli PRIVATE helitrack_study helitrack_io CLI11::CLI11 fmt::fmt helitrack_warnings)
+target_link_libraries(helitrack_cli PRIVATE helitrack_tune helitrack_study helitrack_io CLI11::CLI11 fmt::fmt helitrack_warnings)
 if(TARGET helitrack_mpi)
   target_link_libraries(helitrack_cli PRIVATE helitrack_mpi)
   target_compile_definitions(helitrack_cli PRIVATE HELITRACK_HAVE_MPI=1)
@@ -116,7 +128,7 @@ endif()
 
 include(GNUInstallDirs)
 include(CMakePackageConfigHelpers)
-install(TARGETS helitrack helitrack_io helitrack_study EXPORT helitrackTargets
+install(TARGETS helitrack helitrack_io helitrack_study helitrack_tune EXPORT helitrackTargets
         ARCHIVE DESTINATION ${CMAKE_INSTALL_LIBDIR}
         LIBRARY DESTINATION ${CMAKE_INSTALL_LIBDIR}
         INCLUDES DESTINATION ${CMAKE_INSTALL_INCLUDEDIR})

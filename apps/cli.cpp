@@ -139,12 +139,42 @@ int RunCli(int argc, char** argv) {
   AddAllowLargeWork(suite_cmd, &suite.allow_large_work);
   AddStudyOptions(suite_cmd, &suite.jobs, &suite.quiet);
 
+  TuneCliOptions tune;
+  CLI::App* tune_cmd = app.add_subcommand(
+      "tune", "Search controller settings that fly the training scenarios best under model error (docs/tuning.md)");
+  tune_cmd->add_option("--controller", tune.controller_file, "Base controller YAML file (the template of tuned.yaml)")
+      ->required();
+  tune_cmd
+      ->add_option("--search", tune.search,
+                   "A setting of the controller file and its range, KEY=LOW:HIGH[:log]; KEY[i] or KEY[i,j] for list "
+                   "elements (repeatable)")
+      ->required();
+  tune_cmd->add_option("--scenarios", tune.scenario_files, "Training scenario YAML files")->required();
+  tune_cmd->add_option("--reference", tune.reference_file,
+                       "Controller the objective is normalised by (default: the base controller)");
+  tune_cmd->add_option("--scale", tune.scales, "Model error per sample, KEY=LOW:HIGH, as robustness --scale (repeatable)");
+  tune_cmd->add_option("--samples", tune.samples, "Monte Carlo samples per scenario (default: 4 with --scale, else 1)")
+      ->check(CLI::PositiveNumber);
+  tune_cmd->add_option("--budget", tune.budget, "Objective evaluations in all (each flies every scenario and sample)")
+      ->capture_default_str();
+  tune_cmd->add_option("--seed", tune.seed, "Seed of the samples and of the optimiser")
+      ->check(kSeedValidator)
+      ->capture_default_str();
+  tune_cmd->add_option("--weight", tune.weights, "An objective weight, NAME=VALUE (docs/tuning.md; repeatable)");
+  tune_cmd->add_option("--global-fraction", tune.global_fraction, "Share of the budget for the global stage")
+      ->capture_default_str();
+  tune_cmd->add_option("--out", tune.out_dir, "Results folder (default: results/tune_<controller file stem>)");
+  AddOverrides(tune_cmd, &tune.overrides, "Override a setting of every scenario, KEY=VALUE (repeatable)");
+  AddAllowLargeWork(tune_cmd, &tune.allow_large_work);
+  AddStudyOptions(tune_cmd, &tune.jobs, &tune.quiet);
+
   const std::vector<std::pair<CLI::App*, std::function<int()>>> commands = {
       {trim_cmd, [&] { return RunTrim(trim); }},
       {run_cmd, [&] { return RunScenario(run); }},
       {compare_cmd, [&] { return RunCompare(compare); }},
       {robustness_cmd, [&] { return RunRobustness(robustness); }},
       {suite_cmd, [&] { return RunSuite(suite); }},
+      {tune_cmd, [&] { return RunTune(tune); }},
   };
 
   try {

@@ -67,7 +67,26 @@ struct SuiteCliOptions {
   bool quiet = false;       ///< no progress line, nothing printed on success
 };
 
+struct TuneCliOptions {
+  std::string controller_file;              ///< the base controller (the template of tuned.yaml)
+  std::string reference_file;               ///< the normaliser of the objective (empty: the base controller)
+  std::vector<std::string> search;          ///< KEY=LOW:HIGH[:log]
+  std::vector<std::string> scenario_files;  ///< training scenarios
+  std::vector<std::string> scales;          ///< model error, as robustness --scale
+  int samples = 0;                          ///< 0: 4 with --scale, else 1
+  int budget = 100;
+  unsigned long long seed = 1;
+  std::vector<std::string> weights;  ///< NAME=VALUE (tune::ObjectiveWeights)
+  double global_fraction = 0.6;
+  std::vector<std::string> overrides;
+  std::string out_dir;
+  int jobs = 0;
+  bool quiet = false;
+  bool allow_large_work = false;
+};
+
 int RunTrim(const TrimCliOptions& options);
+int RunTune(const TuneCliOptions& options);
 int RunSuite(const SuiteCliOptions& options);
 int RunRobustness(const RobustnessCliOptions& options);
 int RunScenario(const RunCliOptions& options);

@@ -1,0 +1,378 @@
+// `helitrack tune`: the optimiser on functions whose minimum is known, the objective's algebra, the search space's
+// mapping, and the command end to end (bad input refused by name, determinism across --jobs, a tuned file that
+// loads, a better controller found from a detuned one, a kill that leaves the best so far).
+#include <gtest/gtest.h>
+#include <signal.h>
+#include <sys/wait.h>
+#include <unistd.h>
+
+#include <chrono>
+#include <cmath>
+#include <filesystem>
+#include <fstream>
+#include <nlohmann/json.hpp>
+#include <sstream>
+#include <string>
+#include <thread>
+#include <vector>
+
+#include "helitrack/io/config_reader.hpp"
+#include "helitrack/io/scenario_io.hpp"
+#include "helitrack/tune/optimiser.hpp"
+#include "helitrack/tune/tune.hpp"
+#include "test_util.hpp"
+
+namespace helitrack {
+namespace {
+
+namespace fs = std::filesystem;
+
+const std::string kCli = test::CliPath();
+const std::string kPaperScenario = test::SourcePath("config/paper_helix.yaml");
+const std::string kPaperController = test::SourcePath("config/controllers/mpc_backstepping_paper.yaml");
+
+// ---- The optimiser on known minima (the code path of RunTune: Minimise on the unit cube).
+
+struct Recorded {
+  std::vector<std::vector<double>> points;
+  std::vector<tune::Stage> stages;
+};
+
+tune::OptimiserResult MinimiseRecorded(std::size_t n, const std::function<double(const std::vector<double>&)>& f,
+                                       int budget, unsigned long long seed, Recorded* recorded) {
+  tune::OptimiserSettings s;
+  s.budget = budget;
+  s.seed = seed;
+  const std::vector<double> start(n, 0.5);
+  return tune::Minimise(
+      n, start,
+      [&](const std::vector<double>& u, tune::Stage stage) {
+        if (recorded) {
+          recorded->points.push_back(u);
+          recorded->stages.push_back(stage);
+        }
+        return f(u);
+      },
+      s);
+}
+
+TEST(TuneOptimiser, FindsTheMinimumOfAShiftedQuadratic) {
+  const std::vector<double> centre = {0.2, 0.73, 0.41, 0.9};
+  const auto f = [&](const std::vector<double>& u) {
+    double v = 3.0;
+    for (std::size_t i = 0; i < u.size(); ++i) v += (i + 1.0) * (u[i] - centre[i]) * (u[i] - centre[i]);
+    return v;
+  };
+  Recorded r;
+  const tune::OptimiserResult result = MinimiseRecorded(4, f, 200, 7, &r);
+  EXPECT_LE(result.evaluations, 200);
+  EXPECT_EQ(static_cast<std::size_t>(result.evaluations), r.points.size());
+  EXPECT_NEAR(result.best_value, 3.0, 1e-6);
+  for (std::size_t i = 0; i < 4; ++i) EXPECT_NEAR(result.best_point[i], centre[i], 1e-3) << i;
+  // Both stages ran, the global one first.
+  EXPECT_EQ(r.stages.front(), tune::Stage::kStart);
+  EXPECT_EQ(r.stages[1], tune::Stage::kGlobal);
+  EXPECT_EQ(r.stages.back(), tune::Stage::kLocal);
+  EXPECT_EQ(result.global_algorithm.empty(), false);
+  EXPECT_EQ(result.local_algorithm.empty(), false);
+}
+
+TEST(TuneOptimiser, FindsTheMinimumOfRosenbrocksValley) {
+  // Rosenbrock on [-2, 2]^2 mapped to the unit cube: minimum 0 at (1, 1), i.e. u = (0.75, 0.75), at the end of a
+  // curved valley that defeats a pure random search.
+  const auto f = [](const std::vector<double>& u) {
+    const double x = -2.0 + 4.0 * u[0], y = -2.0 + 4.0 * u[1];
+    return 100.0 * (y - x * x) * (y - x * x) + (1.0 - x) * (1.0 - x);
+  };
+  const tune::OptimiserResult result = MinimiseRecorded(2, f, 300, 3, nullptr);
+  EXPECT_LT(result.best_value, 1e-5);
+  EXPECT_NEAR(result.best_point[0], 0.75, 2e-3);
+  EXPECT_NEAR(result.best_point[1], 0.75, 4e-3);
+}
+
+TEST(TuneOptimiser, IsDeterministicForASeedAndDependsOnIt) {
+  const auto f = [](const std::vector<double>& u) {
+    return std::sin(7.0 * u[0]) * std::cos(5.0 * u[1]) + u[2] * u[2];
+  };
+  Recorded a, b, c;
+  MinimiseRecorded(3, f, 60, 11, &a);
+  MinimiseRecorded(3, f, 60, 11, &b);
+  MinimiseRecorded(3, f, 60, 12, &c);
+  EXPECT_EQ(a.points, b.points);
+  EXPECT_NE(a.points, c.points);
+}
+
+TEST(TuneOptimiser, RefusesABudgetBelowTheParametersPlusOneAndStopsWhenAsked) {
+  const auto f = [](const std::vector<double>& u) { return u[0]; };
+  tune::OptimiserSettings s;
+  s.budget = 3;
+  EXPECT_THROW(tune::Minimise(3, {0.5, 0.5, 0.5}, [&](const std::vector<double>& u, tune::Stage) { return f(u); }, s),
+               std::invalid_argument);
+  s.budget = 4;
+  EXPECT_NO_THROW(tune::Minimise(3, {0.5, 0.5, 0.5}, [&](const std::vector<double>& u, tune::Stage) { return f(u); }, s));
+  s.budget = 100;
+  int calls = 0;
+  const tune::OptimiserResult r = tune::Minimise(
+      1, {0.5}, [&](const std::vector<double>& u, tune::Stage) { return ++calls, u[0]; }, s,
+      [&] { return calls >= 5; });
+  EXPECT_TRUE(r.stopped);
+  EXPECT_EQ(r.evaluations, 5);
+  // An exception in the objective ends the search and reaches the caller.
+  EXPECT_THROW(tune::Minimise(1, {0.5}, [](const std::vector<double>&, tune::Stage) -> double {
+                 throw std::runtime_error("boom");
+               }, s),
+               std::runtime_error);
+}
+
+TEST(TuneOptimiser, StagePlanKeepsAPopulationOfAtLeastNPlusOne) {
+  tune::OptimiserSettings s;
+  s.budget = 121;
+  tune::StagePlan p = tune::PlanStages(3, s);
+  EXPECT_EQ(p.global_evaluations + p.local_evaluations, 120);
+  EXPECT_GE(p.global_population, 4);
+  EXPECT_LE(3 * p.global_population, p.global_evaluations + 2);
+  s.budget = 5;  // too little for BOBYQA's 2n + 2: everything global
+  p = tune::PlanStages(3, s);
+  EXPECT_EQ(p.local_evaluations, 0);
+  EXPECT_EQ(p.global_evaluations, 4);
+  EXPECT_EQ(p.global_population, 4);
+}
+
+// ---- The objective.
+
+TEST(TuneObjective, AFlightAsGoodAsTheReferenceScoresOneAndPenaltiesAdd) {
+  RunMetrics r;
+  r.rms_pos_error_last10s_m = 0.02;
+  r.max_pos_error_after_gust_m = 0.5;
+  r.recovery_time_s = 7.0;
+  r.thrust_main.travel_per_s = r.thrust_tail.travel_per_s = 3.0;
+  r.tilt_lon.travel_per_s = r.tilt_lat.travel_per_s = 0.1;
+  tune::ObjectiveWeights w;
+  EXPECT_DOUBLE_EQ(tune::FlightScore(r, r, w, true, 25.0), 1.0);
+  RunMetrics c = r;
+  c.rms_pos_error_last10s_m = 0.01;  // half the error: (1 * 0.5 + 1 + 1 + 0.1) / 3.1
+  EXPECT_NEAR(tune::FlightScore(c, r, w, true, 25.0), 2.6 / 3.1, 1e-12);
+  c = r;
+  c.recovery_time_s.reset();  // never recovered: the rest of the flight, 25 s against 7 s
+  EXPECT_NEAR(tune::FlightScore(c, r, w, true, 25.0), (1.0 + 1.0 + 25.0 / 7.0 + 0.1) / 3.1, 1e-12);
+  c = r;
+  c.saturated_fraction = 0.25;
+  c.inputs_within_limits = false;
+  EXPECT_NEAR(tune::FlightScore(c, r, w, true, 25.0), 1.0 + 0.25 + 1.0, 1e-12);
+  c.failed = true;
+  EXPECT_EQ(tune::FlightScore(c, r, w, true, 25.0), w.failure);
+  // Without a gust only the tracking and the travel count.
+  c = r;
+  c.rms_pos_error_last10s_m = 0.04;
+  EXPECT_NEAR(tune::FlightScore(c, r, w, false, 0.0), (2.0 + 0.1) / 1.1, 1e-12);
+}
+
+TEST(TuneSearch, ParsesRangesIndicesAndRefusesBadOnes) {
+  tune::SearchParameter p = tune::ParseSearch("controller.outer.horizontal.state_weight[0,2]=2:80:log");
+  EXPECT_EQ(p.key, "outer.horizontal.state_weight");
+  EXPECT_EQ(p.indices, (std::vector<std::size_t>{0, 2}));
+  EXPECT_TRUE(p.log);
+  EXPECT_EQ(p.low, 2.0);
+  EXPECT_EQ(p.high, 80.0);
+  const auto message = [](const std::string& text) {
+    try {
+      tune::ParseSearch(text);
+    } catch (const io::ConfigError& e) {
+      return std::string(e.what());
+    }
+    return std::string();
+  };
+  EXPECT_NE(message("outer.alpha=5:1").find("LOW 5 must be below HIGH 1"), std::string::npos);
+  EXPECT_NE(message("outer.alpha=0:1:log").find("log scale needs LOW > 0"), std::string::npos);
+  EXPECT_NE(message("outer.alpha=a:1").find("--search outer.alpha"), std::string::npos);
+  EXPECT_NE(message("outer.alpha").find("expected KEY=LOW:HIGH"), std::string::npos);
+  EXPECT_NE(message("outer.alpha=1:2:lin").find("LOW:HIGH:log"), std::string::npos);
+  EXPECT_NE(message("k[x]=1:2").find("not an element index"), std::string::npos);
+}
+
+tune::TuneSettings SmallSettings() {
+  tune::TuneSettings s;
+  s.controller_file = kPaperController;
+  s.scenario_files = {kPaperScenario};
+  s.search = {"outer.horizontal.input_weight=1:200:log", "outer.horizontal.state_weight[0,2]=1:50:log",
+              "outer.horizontal.cost_horizon=6:16"};
+  s.samples = 1;
+  s.budget = 10;
+  s.overrides = {"duration_s=20"};
+  return s;
+}
+
+TEST(TunePlan, MapsTheBoxWritesListsWholeAndStartsAtTheBaseController) {
+  const tune::TunePlan plan = tune::TunePlan::Prepare(SmallSettings(), 1);
+  ASSERT_EQ(plan.Dimension(), 3u);
+  EXPECT_TRUE(plan.parameters[2].integer);
+  EXPECT_FALSE(plan.parameters[0].integer);
+  // The base controller's values (85, 5, 10) come back exactly from the start point.
+  EXPECT_EQ(plan.Values(plan.StartPoint()), (std::vector<double>{85.0, 5.0, 10.0}));
+  // Log scale: the middle of the cube is the geometric mean; integers are rounded.
+  const std::vector<double> mid = plan.Values({0.5, 0.5, 0.5});
+  EXPECT_NEAR(mid[0], std::sqrt(200.0), 1e-4);
+  EXPECT_EQ(mid[2], 11.0);
+  const std::vector<std::string> overrides = plan.Overrides({12.5, 30.0, 8.0});
+  ASSERT_EQ(overrides.size(), 3u);
+  EXPECT_EQ(overrides[0], "controller.outer.horizontal.input_weight=12.5");
+  EXPECT_EQ(overrides[1], "controller.outer.horizontal.cost_horizon=8");
+  EXPECT_EQ(overrides[2], "controller.outer.horizontal.state_weight=[30, 15, 30, 15]");
+  // The tuned file is the base file with the values set: it loads and resolves to them.
+  const test::ScratchDir dir("tune_plan");
+  const std::string tuned = dir.Write("tuned.yaml", plan.TunedControllerYaml({12.5, 30.0, 8.0}));
+  const io::Scenario sc = io::LoadScenario(kPaperScenario, {{}, tuned});
+  const nlohmann::json& h = sc.resolved["controller"]["outer"]["horizontal"];
+  EXPECT_EQ(h["input_weight"].get<double>(), 12.5);
+  EXPECT_EQ(h["cost_horizon"].get<int>(), 8);
+  EXPECT_EQ(h["state_weight"], nlohmann::json::parse("[30.0, 15.0, 30.0, 15.0]"));
+}
+
+// ---- The command.
+
+struct Cli {
+  test::CommandResult result;
+  fs::path out;
+};
+
+std::string TuneCommand(const fs::path& out, const std::string& extra) {
+  return kCli + " tune --quiet --controller " + kPaperController + " --scenarios " + kPaperScenario +
+         " --set duration_s=20 --out " + out.string() + " " + extra;
+}
+
+TEST(TuneCli, BadSearchesAndBudgetsAreExitTwoNamingTheKeyAndWriteNothing) {
+  const test::ScratchDir dir("tune_bad");
+  const fs::path out = dir.path() / "t";
+  const struct {
+    std::string args, expected;
+  } cases[] = {
+      {"--search outer.horizontal.no_such_weight=1:2", "outer.horizontal.no_such_weight"},
+      {"--search outer.solver=1:2", "--search outer.solver: not a number"},
+      {"--search outer.horizontal.input_weight=5:1", "LOW 5 must be below HIGH 1"},
+      {"--search outer.horizontal.state_weight[7]=1:2", "index 7 beyond"},
+      {"--search outer.horizontal.input_weight=1:100 --search outer.horizontal.cost_horizon=6:12 --budget 2",
+       "--budget 2: searching 2 parameters needs at least 3"},
+      {"--search outer.horizontal.input_weight=1:100 --weight speed=1", "--weight speed: unknown weight"},
+      {"--search outer.horizontal.input_weight=1:100 --samples 3", "without --scale"},
+  };
+  for (const auto& c : cases) {
+    const test::CommandResult r = test::RunCommand(TuneCommand(out, c.args));
+    EXPECT_EQ(r.exit_code, 2) << c.args << "\n" << r.output;
+    EXPECT_NE(r.output.find(c.expected), std::string::npos) << c.args << "\n" << r.output;
+    EXPECT_EQ(std::count(r.output.begin(), r.output.end(), '\n'), 1) << r.output;
+    EXPECT_FALSE(fs::exists(out)) << c.args;
+  }
+}
+
+TEST(TuneCli, TheFilesDoNotDependOnTheNumberOfThreadsAndTheTunedFileFliesItsScore) {
+  const test::ScratchDir dir("tune_jobs");
+  const std::string search =
+      "--search outer.horizontal.input_weight=1:200:log --search outer.horizontal.cost_horizon=6:14 --budget 9 "
+      "--scale vehicle.mass_kg=0.9:1.1 --samples 2";
+  const std::string base = kCli + " tune --quiet --controller " + kPaperController + " --scenarios " + kPaperScenario +
+                           " --set duration_s=20 " + search;
+  const test::CommandResult one = test::RunCommand(base + " --jobs 1 --out " + (dir.path() / "j1").string());
+  const test::CommandResult two = test::RunCommand(base + " --jobs 2 --out " + (dir.path() / "j2").string());
+  ASSERT_EQ(one.exit_code, 0) << one.output;
+  ASSERT_EQ(two.exit_code, 0) << two.output;
+  for (const char* file : {"history.csv", "tuned.yaml", "convergence.svg"}) {
+    const std::string a = test::ReadFile(dir.path() / "j1" / file);
+    EXPECT_FALSE(a.empty()) << file;
+    EXPECT_EQ(a, test::ReadFile(dir.path() / "j2" / file)) << file;
+  }
+  const nlohmann::json doc = nlohmann::json::parse(test::ReadFile(dir.path() / "j1" / "tune.json"));
+  EXPECT_EQ(doc["status"], "finished");
+  EXPECT_EQ(doc["evaluations"].get<int>(), 9);
+  // history.csv: one row per evaluation; horizons whole numbers.
+  std::istringstream history(test::ReadFile(dir.path() / "j1" / "history.csv"));
+  std::string line;
+  std::getline(history, line);
+  int rows = 0;
+  while (std::getline(history, line)) {
+    ++rows;
+    std::vector<std::string> cells;
+    std::stringstream ss(line);
+    for (std::string cell; std::getline(ss, cell, ',');) cells.push_back(cell);
+    ASSERT_GE(cells.size(), 5u);
+    EXPECT_EQ(cells[3].find('.'), std::string::npos) << line;  // cost_horizon
+  }
+  EXPECT_EQ(rows, 9);
+  // The tuned file loads as a controller and holds the best values.
+  const io::Scenario sc = io::LoadScenario(kPaperScenario, {{}, (dir.path() / "j1" / "tuned.yaml").string()});
+  const std::vector<double> best = doc["best"]["values"].get<std::vector<double>>();
+  EXPECT_EQ(sc.resolved["controller"]["outer"]["horizontal"]["input_weight"].get<double>(), best[0]);
+  EXPECT_EQ(sc.resolved["controller"]["outer"]["horizontal"]["cost_horizon"].get<double>(), best[1]);
+}
+
+TEST(TuneCli, FindsABetterControllerThanADetunedStart) {
+  // The paper's controller with a very sluggish horizontal loop (R_xy 2000 instead of 85): the tuner, searching
+  // R_xy over [1, 5000], must bring the objective well below the start's within 16 evaluations.
+  const test::ScratchDir dir("tune_better");
+  const fs::path out = dir.path() / "t";
+  std::string detuned = test::ReadFile(kPaperController);
+  const std::string anchor = "    input_weight: 85.0";
+  ASSERT_NE(detuned.find(anchor), std::string::npos);
+  detuned.replace(detuned.find(anchor), anchor.size(), "    input_weight: 2000.0");
+  const std::string detuned_file = dir.Write("detuned.yaml", detuned);
+  const test::CommandResult r = test::RunCommand(
+      kCli + " tune --quiet --controller " + detuned_file + " --scenarios " + kPaperScenario +
+      " --set duration_s=20 --out " + out.string() +
+      " --search outer.horizontal.input_weight=1:5000:log --budget 16 --reference " + kPaperController);
+  ASSERT_EQ(r.exit_code, 0) << r.output;
+  const nlohmann::json doc = nlohmann::json::parse(test::ReadFile(out / "tune.json"));
+  const double start = doc["start"]["objective"].get<double>();
+  const double best = doc["best"]["objective"].get<double>();
+  EXPECT_GT(start, 2.5) << "the detuned start should be clearly worse than the paper's controller (2)";
+  EXPECT_LT(best, 0.7 * start);
+  EXPECT_LT(doc["best"]["values"][0].get<double>(), 500.0);
+}
+
+TEST(TuneCli, AnInterruptedTuningLeavesTheBestSoFarWholeAndMarked) {
+  const test::ScratchDir dir("tune_interrupt");
+  const fs::path out = dir.path() / "t";
+  const std::string command = TuneCommand(out, "--search outer.horizontal.input_weight=1:200:log --budget 400");
+  const pid_t pid = fork();
+  ASSERT_GE(pid, 0);
+  if (pid == 0) {
+    execl("/bin/sh", "sh", "-c", ("exec " + command + " >/dev/null 2>&1").c_str(), static_cast<char*>(nullptr));
+    _exit(127);
+  }
+  // Wait for a few evaluations, then Ctrl-C.
+  const auto deadline = std::chrono::steady_clock::now() + std::chrono::seconds(60);
+  while (std::chrono::steady_clock::now() < deadline) {
+    const std::string history = test::ReadFile(out / "history.csv");
+    if (std::count(history.begin(), history.end(), '\n') > 4) break;
+    std::this_thread::sleep_for(std::chrono::milliseconds(20));
+  }
+  kill(pid, SIGINT);
+  int status = 0;
+  waitpid(pid, &status, 0);
+  ASSERT_TRUE(WIFEXITED(status));
+  EXPECT_EQ(WEXITSTATUS(status), 130);
+  const nlohmann::json doc = nlohmann::json::parse(test::ReadFile(out / "tune.json"));
+  EXPECT_EQ(doc["status"], "interrupted");
+  EXPECT_LT(doc["evaluations"].get<int>(), 400);
+  EXPECT_NO_THROW(io::LoadScenario(kPaperScenario, {{}, (out / "tuned.yaml").string()}));
+  // A SIGKILL part way: tuned.yaml is still a whole controller file (it is only ever replaced atomically).
+  const fs::path killed = dir.path() / "k";
+  const pid_t pid2 = fork();
+  ASSERT_GE(pid2, 0);
+  if (pid2 == 0) {
+    execl("/bin/sh", "sh", "-c", ("exec " + TuneCommand(killed, "--search outer.horizontal.input_weight=1:200:log "
+                                                                 "--budget 400") + " >/dev/null 2>&1").c_str(),
+          static_cast<char*>(nullptr));
+    _exit(127);
+  }
+  while (std::chrono::steady_clock::now() < deadline + std::chrono::seconds(60)) {
+    const std::string history = test::ReadFile(killed / "history.csv");
+    if (std::count(history.begin(), history.end(), '\n') > 3) break;
+    std::this_thread::sleep_for(std::chrono::milliseconds(5));
+  }
+  kill(pid2, SIGKILL);
+  waitpid(pid2, &status, 0);
+  EXPECT_NO_THROW(io::LoadScenario(kPaperScenario, {{}, (killed / "tuned.yaml").string()}));
+  EXPECT_NE(test::ReadFile(killed / ".helitrack-result").find("in_progress"), std::string::npos);
+}
+
+}  // namespace
+}  // namespace helitrack
