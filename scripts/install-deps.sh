@@ -6,11 +6,11 @@ set -euo pipefail
 packages=(
   g++ cmake ninja-build make pkg-config
   libeigen3-dev libyaml-cpp-dev libcli11-dev libfmt-dev nlohmann-json3-dev
-  libgtest-dev libgmock-dev libbenchmark-dev libdlib-dev
+  libgtest-dev libgmock-dev libbenchmark-dev libdlib-dev libnlopt-cxx-dev
   python3 python3-matplotlib python3-numpy
-  # Optional features, each found by CMake and skipped where absent: NLopt (helitrack tune), Open MPI (studies on a
-  # cluster), pybind11 and the Python test and notebook tools (import helitrack), clang's libFuzzer (input fuzzing).
-  libnlopt-cxx-dev libopenmpi-dev openmpi-bin
+  # Optional features, each found by CMake and skipped where absent: Open MPI (studies on a cluster), pybind11 and
+  # the Python test and notebook tools (import helitrack), clang's libFuzzer (input fuzzing).
+  libopenmpi-dev openmpi-bin
   pybind11-dev python3-dev python3-pytest python3-pandas jupyter-nbconvert python3-nbformat python3-ipykernel
   python3-pip python3-venv python3-setuptools python3-wheel
   clang-14 libfuzzer-14-dev libclang-rt-14-dev

@@ -284,7 +284,7 @@ RobustnessReport Summarise(const RobustnessPlan& plan, const std::vector<FlightR
     }
   }
   csv += ",rms_pos_error_last10s_m,max_pos_error_after_gust_m,max_pos_error_m,saturated_fraction,"
-         "inputs_within_limits,failed\n";
+         "inputs_within_limits,failed,recovery_time_s\n";
   nlohmann::json& summary = report.summary;
   summary = {{"scenario", plan.scenario_name}, {"scenario_file", o.scenario_file}, {"seed", o.seed},
              {"samples", o.samples},           {"overrides", o.overrides},       {"scales", nlohmann::json::array()},
@@ -297,30 +297,39 @@ RobustnessReport Summarise(const RobustnessPlan& plan, const std::vector<FlightR
     ControllerSummary cs;
     cs.name = plan.controllers[c].name;
     cs.file = plan.controllers[c].file;
-    std::vector<double> rms, peak;
+    std::vector<double> rms, peak, recovery;
     for (std::size_t k = 0; k < n_samples; ++k) {
       const RunMetrics& m = records.at(c * n_samples + k).metrics;
       csv += cs.name + "," + std::to_string(k);
       for (const std::vector<double>& f : plan.samples[k].factors)
         for (double v : f) csv += fmt::format(",{}", FormatNumber(v));
-      csv += fmt::format(",{},{},{},{},{},{}\n", FormatNumber(m.rms_pos_error_last10s_m),
+      // recovery_time_s: empty without a gust, inf when the error never stayed below 0.1 m within the run.
+      const std::string recovery_cell = !m.max_pos_error_after_gust_m ? ""
+                                        : m.recovery_time_s           ? FormatNumber(*m.recovery_time_s)
+                                                                      : "inf";
+      csv += fmt::format(",{},{},{},{},{},{},{}\n", FormatNumber(m.rms_pos_error_last10s_m),
                          m.max_pos_error_after_gust_m ? FormatNumber(*m.max_pos_error_after_gust_m) : "",
                          FormatNumber(m.max_pos_error_m), FormatNumber(m.saturated_fraction),
-                         m.inputs_within_limits ? 1 : 0, m.failed ? 1 : 0);
+                         m.inputs_within_limits ? 1 : 0, m.failed ? 1 : 0, recovery_cell);
       cs.failed += m.failed ? 1 : 0;
       cs.inputs_outside_limits += m.inputs_within_limits ? 0 : 1;
       if (m.failed) continue;  // the distributions are of the flights that completed
       rms.push_back(m.rms_pos_error_last10s_m);
       if (m.max_pos_error_after_gust_m) peak.push_back(*m.max_pos_error_after_gust_m);
+      if (m.max_pos_error_after_gust_m && !m.recovery_time_s) ++cs.not_recovered;
+      if (m.recovery_time_s) recovery.push_back(*m.recovery_time_s);
     }
     cs.rms_pos_error_last10s_m = Distribution(rms);
     cs.max_pos_error_after_gust_m = Distribution(peak);
+    cs.recovery_time_s = Distribution(recovery);
     summary["controllers"].push_back({{"name", cs.name},
                                       {"file", cs.file},
                                       {"failed", cs.failed},
                                       {"inputs_outside_limits", cs.inputs_outside_limits},
                                       {"rms_pos_error_last10s_m", cs.rms_pos_error_last10s_m},
-                                      {"max_pos_error_after_gust_m", cs.max_pos_error_after_gust_m}});
+                                      {"max_pos_error_after_gust_m", cs.max_pos_error_after_gust_m},
+                                      {"recovery_time_s", cs.recovery_time_s},
+                                      {"not_recovered", cs.not_recovered}});
     report.any_failed = report.any_failed || cs.failed > 0;
     report.controllers.push_back(std::move(cs));
   }

@@ -149,7 +149,8 @@ double FlightScore(const RunMetrics& c, const RunMetrics& r, const ObjectiveWeig
   weighted += w.travel * travel;
   total += w.travel;
   double score = total > 0.0 ? weighted / total : 0.0;
-  score += w.saturation * c.saturated_fraction;
+  // Saturation against the reference's (so that the reference scores 1); leaving the limits is absolute.
+  score += w.saturation * (c.saturated_fraction - r.saturated_fraction);
   if (!c.inputs_within_limits) score += w.outside_limits;
   return score;
 }

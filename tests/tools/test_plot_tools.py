@@ -153,6 +153,36 @@ class PlotTools(unittest.TestCase):
         self.expect_clear_error("plot_robustness.py", folder, "robustness")
 
 
+    def test_tuning_report_pools_the_studies_with_helitracks_quantile(self):
+        # Two hand-made studies: the quantiles of known values, a never-recovered flight as +inf, a failed flight
+        # counted as +inf in every metric.
+        header = ("controller,sample,f_factor,rms_pos_error_last10s_m,max_pos_error_after_gust_m,max_pos_error_m,"
+                  "saturated_fraction,inputs_within_limits,failed,recovery_time_s\n")
+        a = os.path.join(self.work, "report_a")
+        b = os.path.join(self.work, "report_b")
+        for folder, rows in ((a, ["x,0,1,1,10,1,0,1,0,2", "x,1,1,2,20,1,0,1,0,4", "y,0,1,5,1,1,0,1,0,inf",
+                                  "y,1,1,6,2,1,0,1,0,1"]),
+                             (b, ["x,0,1,3,,1,0,1,0,", "x,1,1,4,,1,0,1,0,", "y,0,1,7,,1,0,1,1,",
+                                  "y,1,1,8,,1,0,1,0,"])):
+            os.makedirs(folder, exist_ok=True)
+            with open(os.path.join(folder, "robustness.csv"), "w") as f:
+                f.write(header + "\n".join(rows) + "\n")
+        r = run([PYTHON, os.path.join(TOOLS, "tuning_report.py"), a, b])
+        self.assertEqual(r.returncode, 0, r.stderr)
+        lines = {line.split("|")[1].strip(): [c.strip() for c in line.split("|")[2:-1]]
+                 for line in r.stdout.splitlines() if line.startswith("| x ") or line.startswith("| y ")}
+        # x: rms 1, 2, 3, 4 -> median 2.5, p90 3.7; peak 10, 20 -> 15, 19; recovery 2, 4 -> 3, 3.8.
+        self.assertEqual(lines["x"], ["2.5", "3.7", "15", "19", "3", "3.8", "4"])
+        # y: rms 5, 6, inf (the failed flight), 8 -> median 7, p90 inf; peak 1, 2, inf (failed) -> 2, inf;
+        # recovery inf (never), 1, inf (failed) -> inf, inf.
+        self.assertEqual(lines["y"], ["7", "inf", "2", "inf", "inf", "inf", "4"])
+        self.assertIn("rms last 10 s [m] median: lowest x", r.stdout)
+        missing = run([PYTHON, os.path.join(TOOLS, "tuning_report.py"), os.path.join(self.work, "nothing_here")])
+        self.assertNotEqual(missing.returncode, 0)
+        self.assertIn("cannot read", missing.stderr + missing.stdout)
+        self.assertNotIn("Traceback", missing.stderr)
+
+
 if __name__ == "__main__":
     if len(sys.argv) < 2:
         sys.exit(__doc__)

@@ -155,10 +155,12 @@ TEST(TuneObjective, AFlightAsGoodAsTheReferenceScoresOneAndPenaltiesAdd) {
   c = r;
   c.recovery_time_s.reset();  // never recovered: the rest of the flight, 25 s against 7 s
   EXPECT_NEAR(tune::FlightScore(c, r, w, true, 25.0), (1.0 + 1.0 + 25.0 / 7.0 + 0.1) / 3.1, 1e-12);
+  r.saturated_fraction = 0.05;
+  EXPECT_DOUBLE_EQ(tune::FlightScore(r, r, w, true, 25.0), 1.0);  // saturation counts against the reference's
   c = r;
   c.saturated_fraction = 0.25;
   c.inputs_within_limits = false;
-  EXPECT_NEAR(tune::FlightScore(c, r, w, true, 25.0), 1.0 + 0.25 + 1.0, 1e-12);
+  EXPECT_NEAR(tune::FlightScore(c, r, w, true, 25.0), 1.0 + 0.20 + 1.0, 1e-12);
   c.failed = true;
   EXPECT_EQ(tune::FlightScore(c, r, w, true, 25.0), w.failure);
   // Without a gust only the tracking and the travel count.

@@ -98,6 +98,8 @@ struct ControllerSummary {
   int inputs_outside_limits = 0;
   nlohmann::json rms_pos_error_last10s_m;     ///< Distribution (median, p90, max) over completed flights, or null
   nlohmann::json max_pos_error_after_gust_m;  ///< the same
+  nlohmann::json recovery_time_s;             ///< the same, over the flights that recovered within the run
+  int not_recovered = 0;                      ///< flights with a gust whose error never stayed below 0.1 m
 };
 
 /// The study's result: what robustness.csv and robustness.json hold.

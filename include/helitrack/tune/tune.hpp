@@ -36,14 +36,15 @@ struct SearchParameter {
 SearchParameter ParseSearch(const std::string& text);
 
 /// The objective (docs/tuning.md): per flight, a weighted mean of the candidate's metrics divided by the
-/// reference controller's on the same flight (1 = as good as the reference), plus absolute penalties; over the
-/// flights, mean + tail_weight * the tail_quantile quantile.
+/// reference controller's on the same flight (1 = as good as the reference), plus the saturated fraction above the
+/// reference's and a penalty for leaving the input limits; over the flights, mean + tail_weight * the
+/// tail_quantile quantile (2 with the default weights = as good as the reference).
 struct ObjectiveWeights {
   double rms_last10s = 1.0;      ///< rms position error over the last 10 s
   double peak_after_gust = 1.0;  ///< max position error after the gust onset (scenarios with a gust)
   double recovery = 1.0;         ///< recovery time to 0.1 m (never recovered: the time from onset to the end)
   double travel = 0.1;           ///< servo travel per second, the mean ratio over the four inputs
-  double saturation = 1.0;       ///< added: per unit fraction of samples in which a limit was applied
+  double saturation = 1.0;       ///< added: per unit of the saturated fraction above the reference's (below: less)
   double outside_limits = 1.0;   ///< added when a commanded input left the vehicle's limits
   double failure = 100.0;        ///< the score of a flight that diverged or of a candidate the controller refuses
   double tail_weight = 1.0;      ///< weight of the tail term
