@@ -326,6 +326,11 @@ TEST(TuneCli, FindsABetterControllerThanADetunedStart) {
   const double best = doc["best"]["objective"].get<double>();
   EXPECT_GT(start, 2.5) << "the detuned start should be clearly worse than the paper's controller (2)";
   EXPECT_LT(best, 0.7 * start);
+  // The objective is the mean plus the tail quantile (tail weight 1).
+  for (const char* which : {"start", "best"}) {
+    EXPECT_DOUBLE_EQ(doc[which]["objective"].get<double>(),
+                     doc[which]["mean"].get<double>() + doc[which]["tail"].get<double>()) << which;
+  }
   EXPECT_LT(doc["best"]["values"][0].get<double>(), 500.0);
 }
 
