@@ -61,6 +61,7 @@ py::object JsonToPython(const nlohmann::json& value);
 
 void BindModel(py::module_& m);
 void BindControl(py::module_& m);
+void BindEstimation(py::module_& m);
 void BindSimulation(py::module_& m);
 
 }  // namespace helitrack::python

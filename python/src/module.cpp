@@ -1,6 +1,7 @@
 // helitrack._helitrack: the C++ library as a Python module (docs/python.md). The topics live in their own files:
 // model_bindings.cpp (parameters, plant eqs 1-13, hover trim), control_bindings.cpp (references, controllers and the
-// Python-subclassable controller interface), simulation_bindings.cpp (scenarios, the closed loop, metrics).
+// Python-subclassable controller interface), estimation_bindings.cpp (sensor samples and the state estimators as
+// step-by-step objects), simulation_bindings.cpp (scenarios, the closed loop, metrics).
 #include <string>
 
 #include "common.hpp"
@@ -66,5 +67,6 @@ PYBIND11_MODULE(_helitrack, m) {
   pybind11::register_exception<helitrack::io::ConfigError>(m, "ConfigError", PyExc_ValueError);
   hp::BindModel(m);
   hp::BindControl(m);
+  hp::BindEstimation(m);
   hp::BindSimulation(m);
 }

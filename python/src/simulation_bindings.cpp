@@ -322,6 +322,10 @@ void BindSimulation(py::module_& m) {
       .def("__copy__", [](const ScenarioHandle& h) { return h; })
       .def("__deepcopy__", [](const ScenarioHandle& h, py::dict) { return h; })
       .def(
+          "estimator_settings", [](const ScenarioHandle& h) { return h.scenario().simulation.sensing.ekf; },
+          "The error-state EKF's settings this scenario flies with (its sensors' datasheet numbers and its\n"
+          "estimator: section), for an ErrorStateEkf of your own.")
+      .def(
           "to_dict", [](const ScenarioHandle& h) { return JsonToPython(h.scenario().resolved); },
           "Every setting used, as resolved (defaults included): the 'scenario' object of summary.json.")
       .def(

@@ -1,0 +1,73 @@
+"""State estimators step by step from Python: the error-state EKF fed by hand at rest converges onto the truth with
+a covariance that says so, bad arrays and settings are refused by name, and a scenario's own filter settings."""
+import numpy as np
+import pytest
+
+import helitrack
+from conftest import CONFIG_DIR
+
+G = 9.81
+FIELD_NED = np.array([2.5e-5, 0.0, 4.33e-5])  # the filter's default Earth field [T]
+
+
+def feed_at_rest(ekf, position, seconds, imu_hz=200.0, gnss_hz=10.0, gnss_offset=None):
+    """A vehicle level and at rest, nose north: exact IMU, magnetometer, baro and GNSS samples."""
+    steps = int(round(seconds * imu_hz))
+    gnss_every = int(round(imu_hz / gnss_hz))
+    for k in range(1, steps + 1):
+        t = k / imu_hz
+        ekf.feed_imu(helitrack.ImuSample(t, np.zeros(3), np.array([0.0, 0.0, -G])))
+        if k % gnss_every == 0:
+            p = position if gnss_offset is None else position + gnss_offset
+            ekf.feed_gnss(helitrack.GnssSample(t, p, np.zeros(3)))
+            ekf.feed_magnetometer(helitrack.MagnetometerSample(t, FIELD_NED))
+            ekf.feed_baro(helitrack.BaroSample(t, -position[2]))
+    return ekf.output()
+
+
+def test_ekf_at_rest_aligns_and_converges_onto_the_truth():
+    ekf = helitrack.ErrorStateEkf()
+    position = np.array([1.0, 2.0, -3.0])
+    first = feed_at_rest(ekf, position, 1.0)
+    assert first.status == helitrack.EstimatorStatus.aligning
+    assert not helitrack.is_usable(first.status)
+    out = feed_at_rest(ekf, position, 6.0)
+    assert out.status == helitrack.EstimatorStatus.ok
+    assert helitrack.is_usable(out.status)
+    error = out.measurement.position_ned_m - position
+    # Within three of its own sigmas, and the sigmas below the GNSS's (8.5 mm horizontal, 14.8 mm vertical).
+    assert np.all(np.abs(error) < 3.0 * out.position_sigma_m + 1e-6), (error, out.position_sigma_m)
+    assert np.all(out.position_sigma_m < np.array([0.0085, 0.0085, 0.0148]))
+    assert np.allclose(out.measurement.euler_rad, 0.0, atol=1e-3)
+    assert np.allclose(out.measurement.velocity_ned_mps, 0.0, atol=1e-2)
+    assert ekf.counters.gnss_position_fused > 20
+    assert ekf.counters.gnss_position_rejected == 0
+
+
+def test_ekf_gates_a_jump_in_the_gnss_and_counts_it():
+    ekf = helitrack.ErrorStateEkf()
+    position = np.array([0.0, 0.0, -2.0])
+    feed_at_rest(ekf, position, 4.0)
+    before = ekf.output().measurement.position_ned_m.copy()
+    feed_at_rest(ekf, position, 0.5, gnss_offset=np.array([5.0, 0.0, 0.0]))  # 5 m: hundreds of sigmas
+    assert ekf.counters.gnss_position_rejected > 0
+    assert np.allclose(ekf.output().measurement.position_ned_m, before, atol=0.05)
+
+
+def test_bad_arrays_and_settings_are_refused_by_name():
+    with pytest.raises(ValueError, match="gyro_radps: expected shape \\(3,\\)"):
+        helitrack.ImuSample(0.0, [1.0, 2.0], [0.0, 0.0, 0.0])
+    with pytest.raises(ValueError, match="position_ned_m"):
+        helitrack.GnssSample(0.0, "north", np.zeros(3))
+    settings = helitrack.ErrorStateEkfSettings()
+    settings.fusion_horizon_s = -1.0
+    with pytest.raises(helitrack.ConfigError, match="estimator.fusion_horizon_s"):
+        helitrack.ErrorStateEkf(settings)
+
+
+def test_a_scenarios_filter_knows_its_sensors():
+    rtk = helitrack.load_scenario(str(CONFIG_DIR / "paper_helix_rtk.yaml")).estimator_settings()
+    standard = helitrack.load_scenario(str(CONFIG_DIR / "paper_helix_standard.yaml")).estimator_settings()
+    assert np.all(standard.gnss_position_sigma_m > 10.0 * rtk.gnss_position_sigma_m)
+    ekf = helitrack.ErrorStateEkf(rtk)
+    assert ekf.output().status == helitrack.EstimatorStatus.aligning
