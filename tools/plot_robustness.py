@@ -40,15 +40,21 @@ def main(argv):
             rows.setdefault(row["controller"], []).append(row)
 
     def value(row, key):
-        if row["failed"] == "1" or row[key] == "":
+        if row["failed"] == "1":
             return math.inf
-        return float(row[key])
+        return None if row[key] == "" else float(row[key])  # empty: the metric does not apply (no gust)
 
+    # A study without a gust has no peak after it: only the panels of metrics some flight has.
+    metrics = [(k, label) for k, label in METRICS
+               if any(value(r, k) is not None and math.isfinite(value(r, k)) for rs in rows.values() for r in rs)]
+    if not metrics:
+        sys.exit(f"plot_robustness.py: {csv_path} has no completed flight to draw")
     title = f"{study['scenario']}: {study['samples']} samples, seed {study['seed']}"
-    fig, axes = plt.subplots(1, 2, figsize=(12, 4.5))
-    for ax, (key, label) in zip(axes, METRICS):
+    fig, axes = plt.subplots(1, len(metrics), figsize=(6 * len(metrics), 4.5), squeeze=False)
+    axes = axes[0]
+    for ax, (key, label) in zip(axes, metrics):
         for name, rs in rows.items():
-            values = sorted(value(r, key) for r in rs)
+            values = sorted(v for v in (value(r, key) for r in rs) if v is not None)
             finite = [v for v in values if math.isfinite(v)]
             if not finite:
                 continue
@@ -64,10 +70,12 @@ def main(argv):
 
     if factor_columns:
         first = factor_columns[0]
-        fig, axes = plt.subplots(1, 2, figsize=(12, 4.5))
-        for ax, (key, label) in zip(axes, METRICS):
+        fig, axes = plt.subplots(1, len(metrics), figsize=(6 * len(metrics), 4.5), squeeze=False)
+        axes = axes[0]
+        for ax, (key, label) in zip(axes, metrics):
             for name, rs in rows.items():
-                ax.scatter([float(r[first]) for r in rs], [value(r, key) for r in rs], s=14, label=name)
+                points = [(float(r[first]), value(r, key)) for r in rs if value(r, key) is not None]
+                ax.scatter([x for x, _ in points], [y for _, y in points], s=14, label=name)
             ax.set_xlabel(first)
             ax.set_ylabel(label)
             ax.set_yscale("log")

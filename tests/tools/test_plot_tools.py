@@ -88,6 +88,14 @@ class PlotTools(unittest.TestCase):
         self.expect_figures("plot_robustness.py", self.copy(self.robustness_dir, "robustness_ok"),
                             ["robustness_cdf", "robustness_scatter"])
 
+    def test_plot_robustness_draws_a_study_without_a_gust(self):
+        # No gust: no peak after it, so one panel (the rms) instead of a log axis with nothing on it.
+        folder = os.path.join(self.work, "robustness_no_gust")
+        r = run([CLI, "robustness", SCENARIO, "--scale", "vehicle.mass_kg=0.9:1.1", "--samples", "2", "--quiet",
+                 "--out", folder, "--set", "duration_s=3", "--set", "wind.gust.enabled=false"])
+        self.assertEqual(r.returncode, 0, r.stderr)
+        self.expect_figures("plot_robustness.py", folder, ["robustness_cdf", "robustness_scatter"])
+
     def test_missing_or_empty_folder_is_named(self):
         empty = os.path.join(self.work, "empty")
         os.makedirs(empty, exist_ok=True)
