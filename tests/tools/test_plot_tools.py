@@ -92,7 +92,8 @@ class PlotTools(unittest.TestCase):
         # No gust: no peak after it, so one panel (the rms) instead of a log axis with nothing on it.
         folder = os.path.join(self.work, "robustness_no_gust")
         r = run([CLI, "robustness", SCENARIO, "--scale", "vehicle.mass_kg=0.9:1.1", "--samples", "2", "--quiet",
-                 "--out", folder, "--set", "duration_s=3", "--set", "wind.gust.enabled=false"])
+                 "--controllers"] + CONTROLLERS + ["--out", folder, "--set", "duration_s=3",
+                                                   "--set", "wind.gust.enabled=false"])
         self.assertEqual(r.returncode, 0, r.stderr)
         self.expect_figures("plot_robustness.py", folder, ["robustness_cdf", "robustness_scatter"])
 
