@@ -41,4 +41,5 @@ for s in "${HELD_OUT[@]}"; do
     --controllers "${CONTROLLERS[@]}" --out "$OUT/held_out/$s" --quiet
 done
 "$HELITRACK" suite config/suite --controllers "${CONTROLLERS[@]}" --out "$OUT/suite" --quiet
+for s in "${HELD_OUT[@]}"; do /usr/bin/python3 tools/plot_robustness.py "$OUT/held_out/$s" > /dev/null; done
 /usr/bin/python3 tools/tuning_report.py "${HELD_OUT[@]/#/$OUT/held_out/}" | tee "$OUT/held_out.md"
