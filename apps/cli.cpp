@@ -167,6 +167,10 @@ int RunCli(int argc, char** argv) {
   AddOverrides(tune_cmd, &tune.overrides, "Override a setting of every scenario, KEY=VALUE (repeatable)");
   AddAllowLargeWork(tune_cmd, &tune.allow_large_work);
   AddStudyOptions(tune_cmd, &tune.jobs, &tune.quiet);
+#ifdef HELITRACK_HAVE_MPI
+  tune_cmd->add_flag("--mpi", tune.mpi,
+                     "Fly each evaluation over the ranks of mpirun/srun; rank 0 optimises and writes (docs/tuning.md)");
+#endif
 
   const std::vector<std::pair<CLI::App*, std::function<int()>>> commands = {
       {trim_cmd, [&] { return RunTrim(trim); }},

@@ -21,6 +21,11 @@
 #include "helitrack/io/work_limits.hpp"
 #include "helitrack/tune/tune.hpp"
 #include "progress.hpp"
+#ifdef HELITRACK_HAVE_MPI
+#include <optional>
+
+#include "helitrack/study/mpi_runner.hpp"
+#endif
 
 namespace helitrack::app {
 namespace {
@@ -63,8 +68,33 @@ int RunTune(const TuneCliOptions& o) {
   s.overrides = o.overrides;
   s.global_fraction = o.global_fraction;
   for (const std::string& w : o.weights) tune::SetWeight(w, &s.weights);
+#ifdef HELITRACK_HAVE_MPI
+  std::optional<study::mpi::Session> session;
+  if (o.mpi) session.emplace(nullptr, nullptr);
+  const bool coordinator = !session || session->rank() == 0;
+  // One flight at a time per rank by default under MPI: run one rank per core.
+  const int jobs = study::ResolveJobs(session && o.jobs == 0 ? 1 : o.jobs);
+#else
   const int jobs = study::ResolveJobs(o.jobs);
+#endif
+  // Every rank resolves the same plan from the same command line (bad input fails on every rank alike).
   const tune::TunePlan plan = tune::TunePlan::Prepare(s, jobs);
+#ifdef HELITRACK_HAVE_MPI
+  if (!coordinator) {  // fly what rank 0 asks for, batch after batch; rank 0 writes and reports
+    study::mpi::ServeContextBatches([&](const std::string& context) { return plan.FactoryOf(context); });
+    return kExitOk;
+  }
+  struct ReleaseWorkers {  // whatever ends rank 0's tuning (the end, bad input, an error), the workers return
+    bool active;
+    ~ReleaseWorkers() {
+      if (active) study::mpi::ReleaseContextWorkers();
+    }
+  } release{static_cast<bool>(session)};
+  tune::BatchExecutor executor;
+  if (session) executor = study::mpi::CoordinateContextBatch;
+#else
+  const tune::BatchExecutor executor;
+#endif
   if (!o.allow_large_work) {
     for (const auto& t : plan.scenarios) {
       const io::Scenario sc = io::LoadScenario(t.file, {s.overrides, s.controller_file});
@@ -83,7 +113,7 @@ int RunTune(const TuneCliOptions& o) {
   study::RunnerOptions runner;
   runner.jobs = jobs;
   runner.progress = MakeProgressLine(o.quiet);
-  const tune::Evaluator evaluator(plan, runner);  // the reference's flights; refused here, the old folder stays
+  const tune::Evaluator evaluator(plan, runner, executor);  // the reference's flights; refused here, the old folder stays
   EndProgressLine(o.quiet);
 
   std::string command = "helitrack tune --controller " + o.controller_file;

@@ -83,6 +83,7 @@ struct TuneCliOptions {
   int jobs = 0;
   bool quiet = false;
   bool allow_large_work = false;
+  bool mpi = false;  ///< fly each evaluation over the MPI ranks; only in builds with MPI
 };
 
 int RunTrim(const TrimCliOptions& options);

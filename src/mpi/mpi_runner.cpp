@@ -21,6 +21,10 @@ constexpr int kTagResult = 1;
 constexpr int kTagError = 2;
 constexpr int kTagWork = 3;
 constexpr int kTagStop = 4;
+// Studies of many batches (the tuner): rank 0 sends kTagContext (the batch's context text) to every worker before a
+// batch and answers kTagPause instead of kTagStop at its end; the workers then wait for the next context or a stop.
+constexpr int kTagContext = 5;
+constexpr int kTagPause = 6;
 
 void SendText(const std::string& text, int destination, int tag) {
   MPI_Send(text.data(), static_cast<int>(text.size()), MPI_CHAR, destination, tag, MPI_COMM_WORLD);
@@ -63,9 +67,13 @@ void ReleaseWorkers() {
   }
 }
 
-FlightExecutor CoordinatorExecutor() {
-  return [](const FlightFactory& make, const std::vector<std::size_t>& todo, const RunnerOptions& options,
-            const std::function<void(FlightOutcome&&)>& on_done) {
+namespace {
+
+// Flies `todo` over every rank and rank 0's own threads; each worker's last request of the batch is answered with
+// `end_tag` (kTagStop: the worker returns; kTagPause: it waits for the next batch).
+void CoordinateBatch(const FlightFactory& make, const std::vector<std::size_t>& todo, const RunnerOptions& options,
+                     const std::function<void(FlightOutcome&&)>& on_done, int end_tag) {
+  {
     int size = 1;
     MPI_Comm_size(MPI_COMM_WORLD, &size);
     std::mutex lock;  // the queue, on_done, progress and the first error
@@ -148,26 +156,27 @@ FlightExecutor CoordinatorExecutor() {
       if (more) {
         SendIndex(index, worker);
       } else {
-        SendStop(worker);
+        MPI_Send(nullptr, 0, MPI_CHAR, worker, end_tag, MPI_COMM_WORLD);
         --active;
       }
     }
     for (std::thread& t : pool) t.join();
     if (error) std::rethrow_exception(error);
     if (!remote_error.empty()) throw std::runtime_error(remote_error);
-  };
+  }
 }
 
-void ServeFlights(const FlightFactory& make, const std::function<void(const FlightOutcome&)>& after_flight) {
+// A worker's side of one batch: requests, flies and returns records until rank 0 answers stop or pause (returned).
+int ServeBatch(const FlightFactory& make, const std::function<void(const FlightOutcome&)>& after_flight) {
   std::string reply;  // empty: the first request
   int tag = kTagResult;
   for (;;) {
     SendText(reply, 0, tag);
     MPI_Status status;
     MPI_Probe(0, MPI_ANY_TAG, MPI_COMM_WORLD, &status);
-    if (status.MPI_TAG == kTagStop) {
+    if (status.MPI_TAG == kTagStop || status.MPI_TAG == kTagPause) {
       (void)ReceiveText(status);
-      return;
+      return status.MPI_TAG;
     }
     unsigned long long index = 0;
     MPI_Recv(&index, 1, MPI_UNSIGNED_LONG_LONG, 0, kTagWork, MPI_COMM_WORLD, MPI_STATUS_IGNORE);
@@ -181,6 +190,57 @@ void ServeFlights(const FlightFactory& make, const std::function<void(const Flig
       tag = kTagError;
     }
   }
+}
+
+}  // namespace
+
+FlightExecutor CoordinatorExecutor() {
+  return [](const FlightFactory& make, const std::vector<std::size_t>& todo, const RunnerOptions& options,
+            const std::function<void(FlightOutcome&&)>& on_done) {
+    CoordinateBatch(make, todo, options, on_done, kTagStop);
+  };
+}
+
+void CoordinateContextBatch(const std::string& context, const FlightFactory& make, const std::vector<std::size_t>& todo,
+                            const RunnerOptions& options, const std::function<void(FlightOutcome&&)>& on_done) {
+  int size = 1;
+  MPI_Comm_size(MPI_COMM_WORLD, &size);
+  for (int r = 1; r < size; ++r) SendText(context, r, kTagContext);
+  CoordinateBatch(make, todo, options, on_done, kTagPause);
+}
+
+void ServeContextBatches(const std::function<FlightFactory(const std::string& context)>& factory_of) {
+  for (;;) {
+    MPI_Status status;
+    MPI_Probe(0, MPI_ANY_TAG, MPI_COMM_WORLD, &status);
+    const std::string text = ReceiveText(status);
+    if (status.MPI_TAG != kTagContext) return;  // kTagStop: no more batches
+    FlightFactory make;
+    std::string refused;
+    try {
+      make = factory_of(text);
+    } catch (const std::exception& e) {
+      refused = e.what();
+    }
+    if (!refused.empty()) {  // answer the batch's first request with the error, then wait for the pause
+      SendText(refused, 0, kTagError);
+      MPI_Probe(0, MPI_ANY_TAG, MPI_COMM_WORLD, &status);
+      (void)ReceiveText(status);
+      if (status.MPI_TAG == kTagStop) return;
+      continue;
+    }
+    if (ServeBatch(make, nullptr) == kTagStop) return;
+  }
+}
+
+void ReleaseContextWorkers() {
+  int size = 1;
+  MPI_Comm_size(MPI_COMM_WORLD, &size);
+  for (int r = 1; r < size; ++r) SendStop(r);  // each worker waits for a context or a stop
+}
+
+void ServeFlights(const FlightFactory& make, const std::function<void(const FlightOutcome&)>& after_flight) {
+  (void)ServeBatch(make, after_flight);
 }
 
 }  // namespace helitrack::study::mpi

@@ -315,6 +315,17 @@ study::Flight TunePlan::MakeFlight(std::size_t index, const std::vector<std::str
   return study::Flight{io::LoadScenario(t.file, {overrides, file}), t.design_vehicle};
 }
 
+std::string TunePlan::BatchContext(const std::vector<std::string>& candidate, bool reference) {
+  return nlohmann::json{{"reference", reference}, {"overrides", candidate}}.dump();
+}
+
+study::FlightFactory TunePlan::FactoryOf(const std::string& context) const {
+  const nlohmann::json j = nlohmann::json::parse(context);
+  const bool reference = j.at("reference").get<bool>();
+  const std::vector<std::string> candidate = j.at("overrides").get<std::vector<std::string>>();
+  return [this, reference, candidate](std::size_t i) { return MakeFlight(i, candidate, reference); };
+}
+
 std::string TunePlan::TunedControllerYaml(const std::vector<double>& values) const {
   YAML::Node root = YAML::LoadFile(settings.controller_file);
   for (std::size_t i = 0; i < parameters.size(); ++i) {
@@ -373,14 +384,23 @@ nlohmann::json TunePlan::Identity() const {
           {"objective", WeightsToJson(settings.weights)}};
 }
 
-Evaluator::Evaluator(const TunePlan& plan, const study::RunnerOptions& runner) : plan_(plan), runner_(runner) {
+void Evaluator::Fly(const std::string& context, const std::function<void(study::FlightOutcome&&)>& on_done) const {
+  std::vector<std::size_t> todo(plan_.FlightCount());
+  for (std::size_t i = 0; i < todo.size(); ++i) todo[i] = i;
+  const study::FlightFactory make = plan_.FactoryOf(context);
+  if (executor_) {
+    executor_(context, make, todo, runner_, on_done);
+  } else {
+    study::RunFlights(make, todo, runner_, on_done);
+  }
+}
+
+Evaluator::Evaluator(const TunePlan& plan, const study::RunnerOptions& runner, BatchExecutor executor)
+    : plan_(plan), runner_(runner), executor_(std::move(executor)) {
   runner_.keep_results = false;
   runner_.after_flight = nullptr;
   reference_.resize(plan.FlightCount());
-  std::vector<std::size_t> todo(plan.FlightCount());
-  for (std::size_t i = 0; i < todo.size(); ++i) todo[i] = i;
-  study::RunFlights([&](std::size_t i) { return plan.MakeFlight(i, {}, true); }, todo, runner_,
-                    [&](study::FlightOutcome&& o) { reference_[o.record.index] = o.record; });
+  Fly(TunePlan::BatchContext({}, true), [&](study::FlightOutcome&& o) { reference_[o.record.index] = o.record; });
   for (std::size_t i = 0; i < reference_.size(); ++i) {
     if (reference_[i].metrics.failed) {
       const auto& t = plan.scenarios[i / plan.samples_per_scenario];
@@ -396,12 +416,12 @@ CandidateScore Evaluator::Score(const std::vector<double>& values) const {
   const std::vector<std::string> overrides = plan_.Overrides(values);
   std::vector<double> scores(plan_.FlightCount(), 0.0);
   CandidateScore result;
-  std::vector<std::size_t> todo(plan_.FlightCount());
-  for (std::size_t i = 0; i < todo.size(); ++i) todo[i] = i;
   const ObjectiveWeights& w = plan_.settings.weights;
   try {
-    study::RunFlights([&](std::size_t i) { return plan_.MakeFlight(i, overrides, false); }, todo, runner_,
-                      [&](study::FlightOutcome&& o) {
+    // The controller's refusal of the candidate's settings is found here, on this process, before any flight: the
+    // same message whichever process would have flown the flight.
+    (void)plan_.MakeFlight(0, overrides, false);
+    Fly(TunePlan::BatchContext(overrides, false), [&](study::FlightOutcome&& o) {
                         const std::size_t i = o.record.index;
                         const auto& t = plan_.scenarios[i / plan_.samples_per_scenario];
                         scores[i] = FlightScore(o.record.metrics, reference_[i].metrics, w, t.gust,

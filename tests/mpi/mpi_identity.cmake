@@ -37,4 +37,28 @@ foreach(run mpi1 mpi2)
     message(FATAL_ERROR "${run}/flights.jsonl: ${count} records, expected 12 (each flight once)")
   endif()
 endforeach()
-message(STATUS "single process, 1 rank and 2 ranks: the same files")
+message(STATUS "robustness: single process, 1 rank and 2 ranks: the same files")
+
+# The tuner over ranks: every evaluation's flights distributed as a batch (a context per candidate); history.csv and
+# tuned.yaml equal the single process's byte for byte.
+set(tune tune --controller ${SOURCE_DIR}/config/controllers/mpc_backstepping_paper.yaml
+    --scenarios ${SOURCE_DIR}/config/paper_helix.yaml --search outer.horizontal.input_weight=1:200:log
+    --search outer.horizontal.cost_horizon=6:14 --scale vehicle.mass_kg=0.85:1.15 --samples 3 --budget 8
+    --set duration_s=6 --set wind.gust.onset_s=2 --quiet)
+execute_process(COMMAND ${CLI} ${tune} --jobs 1 --out ${WORK_DIR}/tune_single RESULT_VARIABLE rc ERROR_VARIABLE err)
+if(NOT rc EQUAL 0)
+  message(FATAL_ERROR "tune single: exit ${rc}\n${err}")
+endif()
+execute_process(COMMAND ${mpirun} -np 2 ${CLI} ${tune} --mpi --out ${WORK_DIR}/tune_mpi2 RESULT_VARIABLE rc
+                ERROR_VARIABLE err)
+if(NOT rc EQUAL 0)
+  message(FATAL_ERROR "tune mpi2: exit ${rc}\n${err}")
+endif()
+foreach(file history.csv tuned.yaml)
+  execute_process(COMMAND ${CMAKE_COMMAND} -E compare_files ${WORK_DIR}/tune_single/${file} ${WORK_DIR}/tune_mpi2/${file}
+                  RESULT_VARIABLE differ)
+  if(differ)
+    message(FATAL_ERROR "tune: ${file} over 2 ranks differs from the single process's")
+  endif()
+endforeach()
+message(STATUS "tune: single process and 2 ranks: the same files")

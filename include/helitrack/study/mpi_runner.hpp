@@ -5,6 +5,8 @@
 // the same plan from the same command line, so a flight is the same on every rank and the files equal those of a
 // single process byte for byte. Built only when CMake finds MPI (HELITRACK_WITH_MPI).
 #include <functional>
+#include <string>
+#include <vector>
 
 #include "helitrack/study/robustness.hpp"
 #include "helitrack/study/runner.hpp"
@@ -37,5 +39,19 @@ void ServeFlights(const FlightFactory& make, const std::function<void(const Flig
 
 /// Rank 0 tells the other ranks that there is no study (e.g. bad input) so that they return.
 void ReleaseWorkers();
+
+// Studies of many batches whose flights depend on a context known only to rank 0 when the batch starts (the
+// tuner: each candidate's flights). Each batch: rank 0 sends the context text to every worker, which builds its
+// factory from it (`factory_of`, the same function of the text on every rank), then the batch is flown as by
+// CoordinatorExecutor; at its end the workers wait for the next batch. ReleaseContextWorkers ends them.
+
+/// Rank 0: flies one batch over every rank and `options.jobs` threads of its own.
+void CoordinateContextBatch(const std::string& context, const FlightFactory& make, const std::vector<std::size_t>& todo,
+                            const RunnerOptions& options, const std::function<void(FlightOutcome&&)>& on_done);
+/// Ranks other than 0: serve batches until ReleaseContextWorkers. A context `factory_of` refuses is reported to
+/// rank 0 as the batch's error.
+void ServeContextBatches(const std::function<FlightFactory(const std::string& context)>& factory_of);
+/// Rank 0, between batches (or before the first): the workers return from ServeContextBatches.
+void ReleaseContextWorkers();
 
 }  // namespace helitrack::study::mpi

@@ -101,6 +101,10 @@ class TunePlan {
   /// The flight `index` (scenario-major) with a candidate's overrides (empty: the base controller) or with the
   /// reference controller. Throws io::ConfigError when the candidate's settings are refused.
   study::Flight MakeFlight(std::size_t index, const std::vector<std::string>& candidate, bool reference) const;
+  /// A batch of flights named by a text (a candidate's overrides, or the reference), and the factory it names: the
+  /// same function of the text on every process, so that MPI ranks build the flights rank 0 asks for.
+  static std::string BatchContext(const std::vector<std::string>& candidate, bool reference);
+  study::FlightFactory FactoryOf(const std::string& context) const;
   /// The base controller file with the candidate's values set, as YAML text (the file's own keys kept; the header
   /// not included).
   std::string TunedControllerYaml(const std::vector<double>& values) const;
@@ -123,18 +127,27 @@ class TunePlan {
   nlohmann::json base_controller;        ///< the base controller resolved (on the first scenario)
 };
 
+/// How a batch of flights is flown: `context` names it (TunePlan::FactoryOf), `make` builds its flights here. Empty:
+/// study::RunFlights on this process's threads; the MPI coordinator distributes the batch over ranks.
+using BatchExecutor = std::function<void(const std::string& context, const study::FlightFactory& make,
+                                         const std::vector<std::size_t>& todo, const study::RunnerOptions& options,
+                                         const std::function<void(study::FlightOutcome&&)>& on_done)>;
+
 /// Scores candidates: flies the reference once, then each candidate's flights on the study runner.
 class Evaluator {
  public:
-  /// Flies the reference controller on every flight. Throws when it is refused or fails every flight.
-  Evaluator(const TunePlan& plan, const study::RunnerOptions& runner);
+  /// Flies the reference controller on every flight. Throws when it is refused or fails a flight.
+  Evaluator(const TunePlan& plan, const study::RunnerOptions& runner, BatchExecutor executor = {});
   CandidateScore Score(const std::vector<double>& values) const;
   /// Per flight, the reference's record.
   const std::vector<study::FlightRecord>& reference() const { return reference_; }
 
  private:
+  void Fly(const std::string& context, const std::function<void(study::FlightOutcome&&)>& on_done) const;
+
   const TunePlan& plan_;
   study::RunnerOptions runner_;
+  BatchExecutor executor_;
   std::vector<study::FlightRecord> reference_;
 };
 
