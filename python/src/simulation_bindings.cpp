@@ -19,6 +19,7 @@
 #include "helitrack/sim/simulation.hpp"
 #include "helitrack/study/compare.hpp"
 #include "helitrack/study/robustness.hpp"
+#include "helitrack/tune/tune_study.hpp"
 
 namespace helitrack::python {
 using namespace pybind11::literals;
@@ -514,6 +515,50 @@ void BindSimulation(py::module_& m) {
       "factors drawn per sample; every controller on the same samples, designed for the nominal vehicle; `jobs`\n"
       "threads, the GIL released. Writes out_dir (empty: results/robustness_<name>) as the CLI does and returns\n"
       "{'summary': robustness.json, 'csv': robustness.csv, 'out_dir', 'any_failed'}.");
+
+  m.def(
+      "tune",
+      [](const std::string& controller_file, const std::vector<std::string>& search,
+         const std::vector<std::string>& scenario_files, const std::string& reference_file,
+         const std::vector<std::string>& scales, int samples, int budget, unsigned long long seed,
+         const std::vector<std::string>& weights, py::handle overrides, const std::string& out_dir, int jobs) {
+        tune::TuneSettings settings;
+        settings.controller_file = controller_file;
+        settings.reference_file = reference_file;
+        settings.search = search;
+        settings.scenario_files = scenario_files;
+        settings.scales = scales;
+        settings.samples = samples;
+        settings.budget = budget;
+        settings.seed = seed;
+        settings.overrides = OverridesFrom(overrides);
+        for (const std::string& w : weights) tune::SetWeight(w, &settings.weights);
+        tune::TuneRunOptions options;
+        options.runner.jobs = jobs;
+        options.out_dir = out_dir;
+        options.command = "helitrack.tune (Python)";
+        tune::TuneRun run;
+        {
+          py::gil_scoped_release release;
+          const tune::TunePlan plan = tune::TunePlan::Prepare(settings, study::ResolveJobs(jobs));
+          run = tune::RunTuneStudy(plan, options);
+        }
+        py::dict out;
+        out["tune"] = JsonToPython(run.document);
+        out["out_dir"] = run.out_dir.string();
+        out["best_values"] = run.result.best_values;
+        out["best_objective"] = run.result.best_score.objective;
+        return out;
+      },
+      py::arg("controller_file"), py::arg("search"), py::arg("scenario_files"), py::arg("reference_file") = "",
+      py::arg("scales") = std::vector<std::string>{}, py::arg("samples") = 0, py::arg("budget") = 100,
+      py::arg("seed") = 1, py::arg("weights") = std::vector<std::string>{}, py::arg("overrides") = py::none(),
+      py::arg("out_dir") = "", py::arg("jobs") = 0,
+      "`helitrack tune` (docs/tuning.md): searches the controller file's settings (search: [\"KEY=LOW:HIGH[:log]\"])\n"
+      "with NLopt (CRS2-LM, then BOBYQA) for the lowest robust objective over the training scenarios and samples;\n"
+      "`jobs` threads, the GIL released. Writes out_dir (empty: results/tune_<controller stem>) as the CLI does\n"
+      "(tuned.yaml, history.csv, convergence.svg, tune.json) and returns {'tune': tune.json, 'out_dir',\n"
+      "'best_values', 'best_objective'}. Bad input raises ConfigError naming the key.");
 
   m.def(
       "simulate",

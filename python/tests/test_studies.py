@@ -41,3 +41,22 @@ def test_studies_reject_bad_input_with_config_error(tmp_path):
         helitrack.robustness(str(PAPER), scales=["vehicle.mass_kgg=0.9:1.1"], samples=2, out_dir=str(tmp_path / "r"))
     with pytest.raises(helitrack.ConfigError, match="none.yaml"):
         helitrack.compare(str(PAPER), [str(CONFIG_DIR / "none.yaml")], out_dir=str(tmp_path / "c"))
+
+
+def test_tune_equals_the_cli_and_writes_a_controller_that_loads(tmp_path, run_cli):
+    # The same tuning from Python and from the CLI: the same history and the same best values; the tuned file loads.
+    controller = CONTROLLERS[0]
+    search = ["outer.horizontal.input_weight=1:200:log", "outer.horizontal.cost_horizon=6:14"]
+    py_out = tmp_path / "py"
+    report = helitrack.tune(controller, search, [str(PAPER)], budget=6, overrides={"duration_s": 12.0},
+                            out_dir=str(py_out), jobs=2)
+    assert report["tune"]["status"] == "finished" and report["tune"]["evaluations"] == 6
+    assert report["best_values"] == report["tune"]["best"]["values"]
+    cli_out = tmp_path / "cli"
+    run_cli("tune", "--controller", controller, "--search", search[0], "--search", search[1], "--scenarios", PAPER,
+            "--budget", "6", "--set", "duration_s=12", "--quiet", "--out", cli_out)
+    assert (py_out / "history.csv").read_text() == (cli_out / "history.csv").read_text()
+    tuned = helitrack.load_scenario(str(PAPER), SHORT, controller_file=str(py_out / "tuned.yaml"))
+    assert tuned["controller.outer.horizontal.input_weight"] == report["best_values"][0]
+    with pytest.raises(helitrack.ConfigError, match="no_such_weight"):
+        helitrack.tune(controller, ["outer.horizontal.no_such_weight=1:2"], [str(PAPER)], out_dir=str(tmp_path / "x"))

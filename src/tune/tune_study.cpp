@@ -1,0 +1,90 @@
+#include "helitrack/tune/tune_study.hpp"
+
+#include <fmt/core.h>
+
+#include <vector>
+
+#include "helitrack/io/results_io.hpp"
+
+namespace helitrack::tune {
+
+namespace fs = std::filesystem;
+
+fs::path TuneDirectory(const TunePlan& plan, const fs::path& out_dir) {
+  return out_dir.empty() ? fs::path("results") / ("tune_" + fs::path(plan.settings.controller_file).stem().string())
+                         : out_dir;
+}
+
+std::string TunedFileHeader(const TunePlan& plan, const TuneResult& r, const std::string& command) {
+  const TuneSettings& s = plan.settings;
+  std::string h = fmt::format("# Written by helitrack tune (docs/tuning.md): the best of {} evaluations, objective {:.6g} "
+                              "(the base controller: {:.6g}; 2 = as good as the reference on mean and tail).\n",
+                              r.history.size(), r.best_score.objective, r.start_score.objective);
+  h += "# base controller: " + s.controller_file + "; reference: " +
+       (s.reference_file.empty() ? s.controller_file : s.reference_file) + "\n";
+  for (std::size_t i = 0; i < plan.parameters.size() && i < r.best_values.size(); ++i)
+    h += fmt::format("# searched {} -> {:.6g}\n", plan.parameters[i].text, r.best_values[i]);
+  h += "# training scenarios:";
+  for (const auto& t : plan.scenarios) h += " " + t.file;
+  h += fmt::format("\n# samples per scenario {}, seed {}, budget {}", plan.samples_per_scenario, s.seed, s.budget);
+  for (const std::string& scale : s.scales) h += ", --scale " + scale;
+  h += "\n# objective weights: " + WeightsToJson(s.weights).dump() + "\n";
+  if (!command.empty()) h += "# command: " + command + "\n";
+  return h;
+}
+
+TuneRun RunTuneStudy(const TunePlan& plan, const TuneRunOptions& options) {
+  std::vector<std::string> inputs = plan.input_files;
+  inputs.push_back(plan.settings.controller_file);
+  if (!plan.settings.reference_file.empty()) inputs.push_back(plan.settings.reference_file);
+  io::StagedResultDirectory staged(TuneDirectory(plan, options.out_dir), "tune", inputs);  // before any flight
+  const Evaluator evaluator(plan, options.runner, options.executor);  // refused here: the old folder stays
+
+  TuneRun run;
+  nlohmann::json& doc = run.document;
+  doc = {{"problem", plan.Identity()}, {"command", options.command}, {"status", "running"}};
+  io::WriteTextFile(staged.path() / "tune.json", doc.dump(2) + "\n");
+  staged.Commit();
+  const fs::path dir = staged.target();  // the lock is held until `staged` goes
+  run.out_dir = dir;
+  io::WriteResultMarker(dir, {"tune", "in_progress", ""});
+
+  TuneResult partial;
+  const std::string title = "helitrack tune: " + fs::path(plan.settings.controller_file).stem().string();
+  const auto write_best = [&](const std::vector<HistoryRow>& history) {
+    partial.history = history;
+    io::WriteFileAtomically(dir / "tuned.yaml", TunedFileHeader(plan, partial, options.command) +
+                                                    plan.TunedControllerYaml(partial.best_values));
+    io::WriteFileAtomically(dir / "convergence.svg", ConvergenceSvg(history, title));
+  };
+  const auto on_evaluation = [&](const std::vector<HistoryRow>& history, bool improved) {
+    const HistoryRow& row = history.back();
+    if (row.stage == Stage::kStart) partial.start_score = row.score;
+    if (improved) {
+      partial.best_values = row.values;
+      partial.best_score = row.score;
+      write_best(history);
+    }
+    io::WriteFileAtomically(dir / "history.csv", HistoryCsv(plan, history));
+    if (options.on_evaluation) options.on_evaluation(row);
+  };
+  run.result = RunTune(plan, evaluator, on_evaluation, options.stop_requested);
+  const TuneResult& result = run.result;
+  write_best(result.history);  // the final figure
+  doc["status"] = result.optimiser.stopped ? "interrupted" : "finished";
+  doc["best"] = {{"values", result.best_values},
+                 {"objective", result.best_score.objective},
+                 {"mean", result.best_score.mean},
+                 {"tail", result.best_score.tail},
+                 {"failed_flights", result.best_score.failed_flights}};
+  doc["start"] = {{"objective", result.start_score.objective},
+                  {"mean", result.start_score.mean},
+                  {"tail", result.start_score.tail}};
+  doc["evaluations"] = result.history.size();
+  doc["algorithms"] = {{"global", result.optimiser.global_algorithm}, {"local", result.optimiser.local_algorithm}};
+  io::WriteFileAtomically(dir / "tune.json", doc.dump(2) + "\n");
+  io::WriteResultMarker(dir, {"tune", "complete", ""});
+  return run;
+}
+
+}  // namespace helitrack::tune
