@@ -326,14 +326,18 @@ RunMetrics MetricsFromJson(const nlohmann::json& j) {
   return m;
 }
 
+nlohmann::json TimingToJson(const RunMetrics& m) {
+  return {{"controller_step_us_p50", m.controller_step_us_p50},
+          {"controller_step_us_p99", m.controller_step_us_p99},
+          {"wall_s", m.wall_s},
+          {"realtime_factor", m.realtime_factor}};
+}
+
 nlohmann::json MakeSummary(const nlohmann::json& resolved, const RunMetrics& m, const SimulationResult& result) {
   nlohmann::json j;
   j["scenario"] = resolved;
   j["metrics"] = MetricsToJson(m);
-  j["timing"] = {{"controller_step_us_p50", m.controller_step_us_p50},
-                 {"controller_step_us_p99", m.controller_step_us_p99},
-                 {"wall_s", m.wall_s},
-                 {"realtime_factor", m.realtime_factor}};
+  j["timing"] = TimingToJson(m);
   j["failure_reason"] = result.failure_reason;
   // A streamed run keeps no samples; it logged one controller step time per sample.
   j["samples"] = result.samples.empty() ? result.controller_step_us.size() : result.samples.size();

@@ -126,11 +126,7 @@ nlohmann::json FlightRecordToJson(const FlightRecord& r) {
   const RunMetrics& m = r.metrics;
   return {{"flight", r.index},
           {"metrics", io::MetricsToJson(m)},
-          {"timing",
-           {{"controller_step_us_p50", m.controller_step_us_p50},
-            {"controller_step_us_p99", m.controller_step_us_p99},
-            {"wall_s", m.wall_s},
-            {"realtime_factor", m.realtime_factor}}},
+          {"timing", io::TimingToJson(m)},
           {"failure_reason", r.failure_reason}};
 }
 

@@ -27,6 +27,8 @@ class OutputError : public std::runtime_error {
 
 /// The metrics as JSON (keys of the summary's "metrics" and "timing" objects).
 nlohmann::json MetricsToJson(const RunMetrics& metrics);
+/// The run's timing (controller step p50/p99, wall time, real-time factor): summary.json's "timing".
+nlohmann::json TimingToJson(const RunMetrics& metrics);
 /// The inverse of MetricsToJson (timing fields, not in it, stay zero). Throws std::runtime_error naming the first
 /// key that is missing or of the wrong type, or when `json` holds keys MetricsToJson would not write.
 RunMetrics MetricsFromJson(const nlohmann::json& json);

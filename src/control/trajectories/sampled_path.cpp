@@ -28,13 +28,8 @@ SampledPathTrajectory::SampledPathTrajectory(const PathSamples& samples)
     : has_yaw_(!samples.yaws_rad.empty()), default_yaw_(samples.default_yaw_rad), spline_(Build(samples)) {}
 
 ReferenceSample SampledPathTrajectory::Sample(double time_s) const noexcept {
-  SplineVector p, v, a, j;
-  spline_.Evaluate(time_s, &p, &v, &a, &j);
-  ReferenceSample ref;
-  ref.position_ned_m = p.head<3>();
-  ref.velocity_ned_mps = v.head<3>();
-  ref.acceleration_ned_mps2 = a.head<3>();
-  ref.jerk_ned_mps3 = j.head<3>();
+  SplineVector p, v;
+  ReferenceSample ref = SplinePositionReference(spline_, time_s, &p, &v);
   ref.yaw_rad = has_yaw_ ? p(3) : default_yaw_;
   ref.yaw_rate_radps = has_yaw_ ? v(3) : 0.0;
   return ref;

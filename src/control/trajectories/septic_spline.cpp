@@ -200,4 +200,18 @@ double SepticSpline::SnapIntegral(int channel) const {
   return total;
 }
 
+ReferenceSample SplinePositionReference(const SepticSpline& spline, double time_s, SplineVector* value,
+                                        SplineVector* first) noexcept {
+  SplineVector p, v, a, j;
+  spline.Evaluate(time_s, &p, &v, &a, &j);
+  ReferenceSample ref;
+  ref.position_ned_m = p.head<3>();
+  ref.velocity_ned_mps = v.head<3>();
+  ref.acceleration_ned_mps2 = a.head<3>();
+  ref.jerk_ned_mps3 = j.head<3>();
+  if (value) *value = p;
+  if (first) *first = v;
+  return ref;
+}
+
 }  // namespace helitrack

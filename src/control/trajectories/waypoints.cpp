@@ -53,13 +53,7 @@ WaypointTrajectory::WaypointTrajectory(const WaypointSettings& settings)
     : settings_(settings), spline_(Build(settings)) {}
 
 ReferenceSample WaypointTrajectory::Sample(double time_s) const noexcept {
-  SplineVector p, v, a, j;
-  spline_.Evaluate(time_s, &p, &v, &a, &j);
-  ReferenceSample ref;
-  ref.position_ned_m = p.head<3>();
-  ref.velocity_ned_mps = v.head<3>();
-  ref.acceleration_ned_mps2 = a.head<3>();
-  ref.jerk_ned_mps3 = j.head<3>();
+  ReferenceSample ref = SplinePositionReference(spline_, time_s);
   ref.yaw_rad = settings_.yaw_rad;
   return ref;
 }

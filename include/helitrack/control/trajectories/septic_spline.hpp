@@ -20,6 +20,7 @@
 
 #include <Eigen/Core>
 
+#include "helitrack/control/reference.hpp"
 #include "helitrack/math/types.hpp"
 
 namespace helitrack {
@@ -70,5 +71,10 @@ class SepticSpline {
   std::vector<double> knot_times_;
   std::vector<Coefficients> coefficients_;
 };
+
+/// The reference of a spline whose first three channels are the NED position: position, velocity, acceleration
+/// and jerk at time_s (the yaw fields left at zero for the caller).
+ReferenceSample SplinePositionReference(const SepticSpline& spline, double time_s, SplineVector* value = nullptr,
+                                        SplineVector* first = nullptr) noexcept;
 
 }  // namespace helitrack
