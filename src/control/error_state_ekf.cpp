@@ -41,26 +41,32 @@ const char* ToString(EstimatorStatus s) {
   return "unknown";
 }
 
-std::optional<std::string> ValidateErrorStateEkfSettings(const ErrorStateEkfSettings& s) {
+std::span<const ScalarField<ErrorStateEkfSettings>> ErrorStateEkfScalarFields() {
   // Noise figures may be zero (an ideal sensor: a singular innovation covariance is then rejected, not divided by).
-  const ScalarRule rules[] = {
-      {"gravity_mps2", s.gravity_mps2, true},
-      {"imu_period_s", s.imu_period_s, true},
-      {"gyro_noise_density_radps_rthz", s.gyro_noise_density_radps_rthz, false},
-      {"accel_noise_density_mps2_rthz", s.accel_noise_density_mps2_rthz, false},
-      {"gyro_bias_random_walk_radps_rts", s.gyro_bias_random_walk_radps_rts, false},
-      {"accel_bias_random_walk_mps2_rts", s.accel_bias_random_walk_mps2_rts, false},
-      {"accel_bias_initial_sigma_mps2", s.accel_bias_initial_sigma_mps2, false},
-      {"magnetometer_sigma_t", s.magnetometer_sigma_t, false},
-      {"yaw_sigma_rad", s.yaw_sigma_rad, false},
-      {"baro_sigma_m", s.baro_sigma_m, false},
-      {"baro_drift_random_walk_mrts", s.baro_drift_random_walk_mrts, false},
-      {"fusion_horizon_s", s.fusion_horizon_s, false},
-      {"gnss_timeout_s", s.gnss_timeout_s, true},
-      {"reset_timeout_s", s.reset_timeout_s, true},
-      {"alignment_duration_s", s.alignment_duration_s, true},
+  using S = ErrorStateEkfSettings;
+  static const ScalarField<S> fields[] = {
+      {"gyro_noise_density_radps_rthz", &S::gyro_noise_density_radps_rthz, false},
+      {"accel_noise_density_mps2_rthz", &S::accel_noise_density_mps2_rthz, false},
+      {"gyro_bias_random_walk_radps_rts", &S::gyro_bias_random_walk_radps_rts, false},
+      {"accel_bias_random_walk_mps2_rts", &S::accel_bias_random_walk_mps2_rts, false},
+      {"accel_bias_initial_sigma_mps2", &S::accel_bias_initial_sigma_mps2, false},
+      {"magnetometer_sigma_t", &S::magnetometer_sigma_t, false},
+      {"yaw_sigma_rad", &S::yaw_sigma_rad, false},
+      {"baro_sigma_m", &S::baro_sigma_m, false},
+      {"baro_drift_random_walk_mrts", &S::baro_drift_random_walk_mrts, false},
+      {"fusion_horizon_s", &S::fusion_horizon_s, false},
+      {"gnss_timeout_s", &S::gnss_timeout_s, true},
+      {"reset_timeout_s", &S::reset_timeout_s, true},
+      {"alignment_duration_s", &S::alignment_duration_s, true},
   };
-  if (const auto error = CheckScalars(rules)) return error;
+  return fields;
+}
+
+std::optional<std::string> ValidateErrorStateEkfSettings(const ErrorStateEkfSettings& s) {
+  // Gravity and the IMU period come from the vehicle and the sensors, not from the estimator's own keys.
+  const ScalarRule derived[] = {{"gravity_mps2", s.gravity_mps2, true}, {"imu_period_s", s.imu_period_s, true}};
+  if (const auto error = CheckScalars(derived)) return error;
+  if (const auto error = CheckScalarFields(s, ErrorStateEkfScalarFields())) return error;
   if (s.alignment_duration_s > 60.0) return FieldError("alignment_duration_s", "at most 60 s", s.alignment_duration_s);
   if (!s.imu_position_body_m.allFinite()) return FieldError("imu_position_body_m", "finite", "a non-finite value");
   if (!s.gnss_position_sigma_m.allFinite() || (s.gnss_position_sigma_m.array() < 0.0).any())

@@ -3,9 +3,9 @@
 #include <fmt/format.h>
 
 #include <filesystem>
+#include <optional>
 
 #include "helitrack/io/config_reader.hpp"
-#include "sensing_io.hpp"
 #include "helitrack/io/vehicle_io.hpp"
 #include "helitrack/math/validation.hpp"
 
@@ -14,8 +14,19 @@ namespace {
 
 namespace fs = std::filesystem;
 
+// The plant's and the wind's options as the file names them: one table of (name, value) per option, read by
+// ConfigReader::ReadEnum, whose message for any other name is the one of the kind tables (OneOfMessage). An option
+// selects a value inside one model, with no settings or factory of its own, so a name table is its whole row.
+const std::vector<std::pair<std::string, ForceModel>> kForceModels = {{"paper", ForceModel::kPaper},
+                                                                      {"full", ForceModel::kFull}};
 const std::vector<std::pair<std::string, WindEntry>> kWindEntries = {{"kinematic", WindEntry::kKinematic},
                                                                       {"drag", WindEntry::kDrag}};
+// `none` switches the turbulence off.
+const std::vector<std::pair<std::string, std::optional<TurbulenceSeverity>>> kTurbulenceSeverities = {
+    {"none", std::nullopt},
+    {"light", TurbulenceSeverity::kLight},
+    {"moderate", TurbulenceSeverity::kModerate},
+    {"severe", TurbulenceSeverity::kSevere}};
 
 // SimulationSettings' fields as the scenario file spells them (the rest have the same name in both).
 const std::vector<std::pair<std::string, std::string>> kSimulationFieldsInTheFile = {
@@ -119,25 +130,16 @@ Scenario LoadScenarioFromRoot(YAML::Node root, const std::string& path, const fs
 
   {
     ConfigReader pr = r.Child("plant");
-    std::string fidelity = "paper";
-    pr.ReadEnum<std::string>("fidelity", &fidelity, {{"paper", "paper"}, {"full", "full"}});
-    sc.simulation.plant.force_model = fidelity == "full" ? ForceModel::kFull : ForceModel::kPaper;
-    pr.Read("step_s", &sc.simulation.plant_step_s);
     PlantOptions& options = sc.simulation.plant;
+    pr.ReadEnum("fidelity", &options.force_model, kForceModels);
+    pr.Read("step_s", &sc.simulation.plant_step_s);
     pr.Read("rotor_flapping", &options.rotor_flapping);
     pr.Read("flapping_rate_coupling", &options.flapping_rate_coupling);
     pr.Read("servo_dynamics", &options.servo_dynamics);
     pr.Read("fuselage_drag", &options.fuselage_drag);
     ConfigReader dr = pr.Child("dynamics");
-    PlantDynamicsParameters& f = options.dynamics;
-    dr.Read("flapping_time_constant_s", &f.flapping_time_constant_s);
-    dr.Read("servo_natural_frequency_radps", &f.servo_natural_frequency_radps);
-    dr.Read("servo_damping_ratio", &f.servo_damping_ratio);
-    dr.Read("servo_rate_limit_thrust_main_nps", &f.servo_rate_limit_thrust_main_nps);
-    dr.Read("servo_rate_limit_thrust_tail_nps", &f.servo_rate_limit_thrust_tail_nps);
-    dr.Read("servo_rate_limit_tilt_radps", &f.servo_rate_limit_tilt_radps);
-    dr.Read("drag_area_m2", &f.drag_area_m2);
-    dr.Read("air_density_kgpm3", &f.air_density_kgpm3);
+    dr.ReadFields(DynamicsScalarFields(), &options.dynamics);
+    dr.Read("drag_area_m2", &options.dynamics.drag_area_m2);
     dr.Finish();
     pr.Finish();
   }
@@ -158,13 +160,11 @@ Scenario LoadScenarioFromRoot(YAML::Node root, const std::string& path, const fs
     gr.Finish();
     ConfigReader tr = wr.Child("turbulence");
     TurbulenceSettings& turbulence = sc.simulation.turbulence;
-    std::string severity = "none";
-    tr.ReadEnum<std::string>("severity", &severity,
-                             {{"none", "none"}, {"light", "light"}, {"moderate", "moderate"}, {"severe", "severe"}});
-    turbulence.enabled = severity != "none";
-    turbulence.dryden.severity = severity == "severe"     ? TurbulenceSeverity::kSevere
-                                 : severity == "moderate" ? TurbulenceSeverity::kModerate
-                                                          : TurbulenceSeverity::kLight;
+    std::optional<TurbulenceSeverity> severity;
+    if (turbulence.enabled) severity = turbulence.dryden.severity;
+    tr.ReadEnum("severity", &severity, kTurbulenceSeverities);
+    turbulence.enabled = severity.has_value();
+    turbulence.dryden.severity = severity.value_or(TurbulenceSeverity::kLight);
     tr.ReadEnum("entry", &turbulence.entry, kWindEntries);
     int seed = static_cast<int>(turbulence.dryden.seed);
     tr.Read("seed", &seed);
@@ -181,11 +181,6 @@ Scenario LoadScenarioFromRoot(YAML::Node root, const std::string& path, const fs
     dr.Read("force_ned_n", &sc.simulation.external_force_ned_n);
     dr.Finish();
   }
-  {
-    SensorSettings sensors;
-    ReadSensors(r.Child("sensors"), &sensors);
-    ReadEstimator(r.Child("estimator"), sensors, sc.vehicle.gravity_mps2, &sc.simulation.sensing);
-  }
   r.Read("divergence_position_error_m", &sc.simulation.divergence_position_error_m);
 
   const YAML::Node controller_node =
@@ -197,17 +192,27 @@ Scenario LoadScenarioFromRoot(YAML::Node root, const std::string& path, const fs
     sc.controller.settings = ControllerKinds().Read(cr, sc.vehicle);
     if (!controller_file.empty()) sc.resolved["controller"]["file"] = controller_file;
   }
-  r.Finish();
-  sc.input_files = {path};
-  if (!vehicle_file.empty()) sc.input_files.push_back(vehicle_file);
-  if (!controller_file.empty()) sc.input_files.push_back(controller_file);
-
   // The controller's period against the plant step: a rule between two sections, named by both keys here, where
   // the controller's key is known (ValidateSimulationSettings checks it too, for callers without a file).
   const double period = sc.controller.SamplePeriod(), step = sc.simulation.plant_step_s;
   if (step > 0.0 && period > 0.0 && IntegerPeriodRatio(period, step) == 0)
     throw ConfigError(FieldError("controller." + sc.controller.SamplePeriodKey(),
                                  "a whole multiple of plant.step_s (" + FormatNumber(step) + " s)", period));
+  {
+    // The sensors, then the estimator fed by them (io/kinds/sensor_kinds.hpp, estimator_kinds.hpp): after the
+    // controller, whose period the plant step must divide before the sensors' periods are held against it.
+    EstimatorReadContext context{ReadSensors(r.Child("sensors"), step), sc.vehicle.gravity_mps2,
+                                 sc.simulation.initial_state};
+    sc.sensor_profile = context.sensors.profile;
+    sc.estimator = ReadEstimator(r.Child("estimator"), context);
+    sc.simulation.sensing.sensors = context.sensors.settings;
+    sc.simulation.sensing.make_estimator = MakeEstimatorFactory(sc.estimator);
+  }
+  r.Finish();
+  sc.input_files = {path};
+  if (!vehicle_file.empty()) sc.input_files.push_back(vehicle_file);
+  if (!controller_file.empty()) sc.input_files.push_back(controller_file);
+
   if (const auto error = ValidateSimulationSettings(sc.simulation, period))
     throw ConfigError(RenameFields(*error, kSimulationFieldsInTheFile));
   return sc;

@@ -1,6 +1,7 @@
 #include "helitrack/sim/sensing.hpp"
 
 #include <cmath>
+#include <stdexcept>
 
 #include "helitrack/math/rotation.hpp"
 #include "helitrack/math/validation.hpp"
@@ -35,24 +36,24 @@ ErrorStateEkfSettings EkfSettingsFromSensors(const SensorSettings& s, double gra
   return f;
 }
 
-std::optional<std::string> ValidateSensingSettings(const SensingSettings& s, double plant_step_s,
-                                                   const PlantState& initial_state) {
-  if (const auto error = ValidateSensorSettings(s.sensors, plant_step_s)) return error;
-  if (!s.Active()) return std::nullopt;
-  if (s.sensors.profile == SensorProfile::kPerfect)
-    return "estimator.type ekf needs sensors.profile rtk or standard (perfect sensors carry no noise figures)";
-  const double horizon_capacity_s = (ErrorStateEkf::kImuCapacity - 3) / s.sensors.imu.rate_hz;
-  if (s.sensors.gnss.latency_s > horizon_capacity_s)
+std::optional<std::string> ValidateSensingSettings(const SensingSettings& s, double plant_step_s) {
+  return ValidateSensorSettings(s.sensors, plant_step_s);
+}
+
+std::optional<std::string> ValidateEkfWithSensors(const ErrorStateEkfSettings& ekf, const SensorSettings& sensors,
+                                                  const PlantState& initial_state) {
+  const double horizon_capacity_s = (ErrorStateEkf::kImuCapacity - 3) / sensors.imu.rate_hz;
+  if (sensors.gnss.latency_s > horizon_capacity_s)
     return FieldError("sensors.gnss.latency_s",
                       "at most " + FormatNumber(horizon_capacity_s) + " s (the estimator's IMU ring at sensors.imu.rate_hz)",
-                      s.sensors.gnss.latency_s);
-  if (const auto error = ValidateErrorStateEkfSettings(s.ekf)) return "estimator." + *error;
-  if (std::abs(s.ekf.imu_period_s - 1.0 / s.sensors.imu.rate_hz) > 1e-12)
+                      sensors.gnss.latency_s);
+  if (const auto error = ValidateErrorStateEkfSettings(ekf)) return "estimator." + *error;
+  if (std::abs(ekf.imu_period_s - 1.0 / sensors.imu.rate_hz) > 1e-12)
     return "estimator.imu_period_s must be 1 / sensors.imu.rate_hz";
-  if (s.ekf.fusion_horizon_s + 1e-12 < s.sensors.gnss.latency_s && s.ekf.compensate_gnss_delay)
+  if (ekf.fusion_horizon_s + 1e-12 < sensors.gnss.latency_s && ekf.compensate_gnss_delay)
     return FieldError("estimator.fusion_horizon_s",
-                      "at least sensors.gnss.latency_s (" + FormatNumber(s.sensors.gnss.latency_s) + " s)",
-                      s.ekf.fusion_horizon_s);
+                      "at least sensors.gnss.latency_s (" + FormatNumber(sensors.gnss.latency_s) + " s)",
+                      ekf.fusion_horizon_s);
   if (initial_state.velocity_ned_mps.norm() > 0.0)
     return FieldError("initial_state.velocity_ned_mps", "zero: estimator.type ekf aligns at rest",
                       initial_state.velocity_ned_mps.norm());
@@ -73,8 +74,8 @@ SensingLoop::SensingLoop(const SensingSettings& settings, double plant_step_s, d
       gnss_(settings.sensors.gnss),
       heading_(settings.sensors.heading),
       baro_(settings.sensors.baro) {
-  ekf_.emplace(settings.ekf);
-  estimator_ = &*ekf_;
+  if (settings.make_estimator) estimator_ = settings.make_estimator();
+  if (estimator_ == nullptr) throw std::invalid_argument("sensing: the estimator factory built no estimator");
   gnss_truth_.resize(static_cast<std::size_t>(std::ceil(settings.sensors.gnss.latency_s *
                                                         settings.sensors.gnss.rate_hz)) + 4);
   Reset();
@@ -96,7 +97,7 @@ void SensingLoop::Reset() {
 }
 
 double SensingLoop::AlignmentDuration() const {
-  const double wanted = settings_.ekf.alignment_duration_s + settings_.ekf.fusion_horizon_s + 0.5;
+  const double wanted = estimator_->AlignmentTimeS() + 0.5;
   const double imu_period = static_cast<double>(imu_steps_) * plant_step_s_;
   return std::ceil(wanted / imu_period - 1e-9) * imu_period;
 }

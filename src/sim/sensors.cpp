@@ -9,100 +9,64 @@
 namespace helitrack {
 namespace {
 
-constexpr double kDegToRad = kPi / 180.0;
-constexpr double kStandardGravity = 9.80665;  // [m/s^2] per g of the datasheets
-// A circular Gaussian holds 50 % of its samples within CEP = sqrt(2 ln 2) sigma = 1.1774 sigma of its centre; a
-// 1-D Gaussian within R50 = 0.6745 sigma.
-constexpr double kCepPerSigma = 1.1774100225154747;
-constexpr double kR50PerSigma = 0.6744897501960817;
-
 double Quantise(double value, double step) { return step > 0.0 ? step * std::round(value / step) : value; }
 double Saturate(double value, double range) { return range > 0.0 ? std::clamp(value, -range, range) : value; }
 
-// The ICM-42688-P (TDK InvenSense, datasheet DS-000347): both non-perfect profiles fly the same IMU.
-ImuSensorSettings Icm42688p() {
-  ImuSensorSettings imu;
-  imu.rate_hz = 200.0;
-  imu.gyro_noise_density_radps_rthz = 0.0028 * kDegToRad;            // 2.8 mdps/sqrt(Hz)
-  imu.accel_noise_density_mps2_rthz = 70e-6 * kStandardGravity;      // 70 ug/sqrt(Hz)
-  imu.gyro_bias_turn_on_sigma_radps = 0.5 * kDegToRad;               // zero-rate output tolerance +-0.5 dps
-  imu.accel_bias_turn_on_sigma_mps2 = 20e-3 * kStandardGravity;      // zero-g offset +-20 mg
-  // Not in the datasheet: assumed bias random walks of a consumer MEMS IMU (docs/sensing.md).
-  imu.gyro_bias_random_walk_radps_rts = 4e-5;
-  imu.accel_bias_random_walk_mps2_rts = 4e-4;
-  imu.gyro_range_radps = 2000.0 * kDegToRad;                          // +-2000 dps full scale
-  imu.accel_range_mps2 = 16.0 * kStandardGravity;                     // +-16 g full scale
-  imu.gyro_resolution_radps = imu.gyro_range_radps / 262144.0;        // 19-bit FIFO gyro format
-  imu.accel_resolution_mps2 = imu.accel_range_mps2 / 131072.0;        // 18-bit FIFO accel format
-  return imu;
-}
-
-HeadingSensorSettings Rm3100() {
-  HeadingSensorSettings h;
-  h.type = HeadingSensorType::kMagnetometer;
-  h.rate_hz = 50.0;
-  h.magnetometer_noise_t = 15e-9;  // PNI RM3100: ~15 nT system noise at 200 cycle counts
-  return h;
-}
-
-BaroSensorSettings Ms5611() {
-  BaroSensorSettings b;
-  b.rate_hz = 50.0;
-  // MS5611-01BA03: resolution RMS 0.012 mbar at OSR 4096 = 1.2 Pa; dh = dp / (rho g) = 1.2 / (1.225 * 9.81).
-  b.noise_m = 1.2 / (1.225 * 9.81);
-  b.drift_random_walk_mrts = 0.005;  // assumed (docs/sensing.md): ~3 cm over 40 s
-  return b;
-}
-
 }  // namespace
 
-SensorSettings SensorProfileSettings(SensorProfile profile) {
-  SensorSettings s;
-  s.profile = profile;
-  if (profile == SensorProfile::kPerfect) return s;
-  s.imu = Icm42688p();
-  s.heading = Rm3100();
-  s.baro = Ms5611();
-  s.gnss.rate_hz = 10.0;
-  s.gnss.latency_s = 0.11;  // PX4 EKF2_GPS_DELAY default (u-blox does not specify the output latency)
-  if (profile == SensorProfile::kRtk) {
-    // u-blox ZED-F9P: RTK 0.01 m + 1 ppm CEP horizontal, 0.01 m + 1 ppm R50 vertical (baseline < 1 km: the ppm term
-    // is below 1 mm); velocity 0.05 m/s (50 %).
-    s.gnss.position_sigma_m = Vec3(0.01 / kCepPerSigma, 0.01 / kCepPerSigma, 0.01 / kR50PerSigma);
-    s.gnss.velocity_sigma_mps = Vec3::Constant(0.05 / kCepPerSigma);
-  } else {
-    // u-blox NEO-M9N: 2.0 m CEP horizontal; velocity 0.05 m/s (50 %). Vertical not specified: 1.5 x horizontal.
-    const double horizontal = 2.0 / kCepPerSigma;
-    s.gnss.position_sigma_m = Vec3(horizontal, horizontal, 1.5 * horizontal);
-    s.gnss.velocity_sigma_mps = Vec3::Constant(0.05 / kCepPerSigma);
-  }
-  return s;
+std::span<const ScalarField<ImuSensorSettings>> ImuScalarFields() {
+  using S = ImuSensorSettings;
+  static const ScalarField<S> fields[] = {
+      {"rate_hz", &S::rate_hz, true},
+      {"gyro_noise_density_radps_rthz", &S::gyro_noise_density_radps_rthz, false},
+      {"accel_noise_density_mps2_rthz", &S::accel_noise_density_mps2_rthz, false},
+      {"gyro_bias_turn_on_sigma_radps", &S::gyro_bias_turn_on_sigma_radps, false},
+      {"accel_bias_turn_on_sigma_mps2", &S::accel_bias_turn_on_sigma_mps2, false},
+      {"gyro_bias_random_walk_radps_rts", &S::gyro_bias_random_walk_radps_rts, false},
+      {"accel_bias_random_walk_mps2_rts", &S::accel_bias_random_walk_mps2_rts, false},
+      {"gyro_range_radps", &S::gyro_range_radps, false},
+      {"accel_range_mps2", &S::accel_range_mps2, false},
+      {"gyro_resolution_radps", &S::gyro_resolution_radps, false},
+      {"accel_resolution_mps2", &S::accel_resolution_mps2, false},
+  };
+  return fields;
+}
+
+std::span<const ScalarField<GnssSensorSettings>> GnssScalarFields() {
+  using S = GnssSensorSettings;
+  static const ScalarField<S> fields[] = {
+      {"rate_hz", &S::rate_hz, true},
+      {"latency_s", &S::latency_s, false},
+      {"outage_duration_s", &S::outage_duration_s, false},
+  };
+  return fields;
+}
+
+std::span<const ScalarField<HeadingSensorSettings>> HeadingScalarFields() {
+  using S = HeadingSensorSettings;
+  static const ScalarField<S> fields[] = {
+      {"rate_hz", &S::rate_hz, true},
+      {"magnetometer_noise_t", &S::magnetometer_noise_t, false},
+      {"yaw_noise_rad", &S::yaw_noise_rad, false},
+  };
+  return fields;
+}
+
+std::span<const ScalarField<BaroSensorSettings>> BaroScalarFields() {
+  using S = BaroSensorSettings;
+  static const ScalarField<S> fields[] = {
+      {"rate_hz", &S::rate_hz, true},
+      {"noise_m", &S::noise_m, false},
+      {"drift_random_walk_mrts", &S::drift_random_walk_mrts, false},
+  };
+  return fields;
 }
 
 std::optional<std::string> ValidateSensorSettings(const SensorSettings& s, double plant_step_s) {
-  const ScalarRule rules[] = {
-      {"sensors.imu.rate_hz", s.imu.rate_hz, true},
-      {"sensors.imu.gyro_noise_density_radps_rthz", s.imu.gyro_noise_density_radps_rthz, false},
-      {"sensors.imu.accel_noise_density_mps2_rthz", s.imu.accel_noise_density_mps2_rthz, false},
-      {"sensors.imu.gyro_bias_turn_on_sigma_radps", s.imu.gyro_bias_turn_on_sigma_radps, false},
-      {"sensors.imu.accel_bias_turn_on_sigma_mps2", s.imu.accel_bias_turn_on_sigma_mps2, false},
-      {"sensors.imu.gyro_bias_random_walk_radps_rts", s.imu.gyro_bias_random_walk_radps_rts, false},
-      {"sensors.imu.accel_bias_random_walk_mps2_rts", s.imu.accel_bias_random_walk_mps2_rts, false},
-      {"sensors.imu.gyro_range_radps", s.imu.gyro_range_radps, false},
-      {"sensors.imu.accel_range_mps2", s.imu.accel_range_mps2, false},
-      {"sensors.imu.gyro_resolution_radps", s.imu.gyro_resolution_radps, false},
-      {"sensors.imu.accel_resolution_mps2", s.imu.accel_resolution_mps2, false},
-      {"sensors.gnss.rate_hz", s.gnss.rate_hz, true},
-      {"sensors.gnss.latency_s", s.gnss.latency_s, false},
-      {"sensors.gnss.outage_duration_s", s.gnss.outage_duration_s, false},
-      {"sensors.heading.rate_hz", s.heading.rate_hz, true},
-      {"sensors.heading.magnetometer_noise_t", s.heading.magnetometer_noise_t, false},
-      {"sensors.heading.yaw_noise_rad", s.heading.yaw_noise_rad, false},
-      {"sensors.baro.rate_hz", s.baro.rate_hz, true},
-      {"sensors.baro.noise_m", s.baro.noise_m, false},
-      {"sensors.baro.drift_random_walk_mrts", s.baro.drift_random_walk_mrts, false},
-  };
-  if (const auto error = CheckScalars(rules)) return error;
+  if (auto error = CheckScalarFields(s.imu, ImuScalarFields(), "sensors.imu.")) return error;
+  if (auto error = CheckScalarFields(s.gnss, GnssScalarFields(), "sensors.gnss.")) return error;
+  if (auto error = CheckScalarFields(s.heading, HeadingScalarFields(), "sensors.heading.")) return error;
+  if (auto error = CheckScalarFields(s.baro, BaroScalarFields(), "sensors.baro.")) return error;
   if (!s.imu.position_body_m.allFinite()) return "sensors.imu.position_body_m must be finite";
   if (!s.gnss.position_sigma_m.allFinite() || (s.gnss.position_sigma_m.array() < 0.0).any())
     return "sensors.gnss.position_sigma_m must be non-negative";

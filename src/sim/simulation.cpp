@@ -34,7 +34,7 @@ std::optional<std::string> ValidateSimulationSettings(const SimulationSettings& 
     return FieldError("turbulence.dryden.sample_time_s", "a whole multiple of plant_step_s (" + FormatNumber(s.plant_step_s) + " s)",
                       s.turbulence.dryden.sample_time_s);
   }
-  if (const auto error = ValidateSensingSettings(s.sensing, s.plant_step_s, s.initial_state)) return error;
+  if (const auto error = ValidateSensingSettings(s.sensing, s.plant_step_s)) return error;
   const bool drag_wind = (s.gust.enabled && s.gust.entry == WindEntry::kDrag) ||
                          (s.turbulence.enabled && s.turbulence.entry == WindEntry::kDrag);
   if (drag_wind && !s.plant.fuselage_drag)

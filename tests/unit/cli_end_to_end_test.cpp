@@ -22,10 +22,10 @@ namespace helitrack {
 namespace {
 
 namespace fs = std::filesystem;
-const std::string kCli = HELITRACK_CLI;
-const std::string kPaperScenario = test::SourcePath("config/paper_helix.yaml");
-const std::string kPaperController = test::SourcePath("config/controllers/mpc_backstepping_paper.yaml");
-const std::string kPidController = test::SourcePath("config/controllers/cascaded_pid.yaml");
+using test::kCli;
+using test::kPaperScenario;
+using test::kPaperController;
+using test::kPidController;
 
 /// One row of docs/conventions.md, "Reference numbers: hover trim, checked" (Newton on the exact equations).
 struct TrimRow {

@@ -11,6 +11,7 @@
 #include "helitrack/control/error_state_ekf.hpp"
 #include "helitrack/math/chi_square.hpp"
 #include "helitrack/sim/sensing.hpp"
+#include "helitrack/sim/sensor_profiles.hpp"
 #include "helitrack/sim/sensors.hpp"
 #include "sensing_test_util.hpp"
 
@@ -29,7 +30,7 @@ ErrorStateEkfSettings FilterFor(const SensorSettings& s) {
   return f;
 }
 
-SensorSettings RtkSensors() { return SensorProfileSettings(SensorProfile::kRtk); }
+SensorSettings RtkSensors() { return RtkSensorProfile(); }
 
 struct Errors {
   Vec3 position, velocity, attitude;

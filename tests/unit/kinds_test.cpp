@@ -1,11 +1,15 @@
-// The generic tests every registered kind passes (docs/extending.md): each row of ControllerKinds() and
-// TrajectoryKinds() is built from its defaults and checked by the same properties, so a kind added as one row is
-// tested without a line of its own here. Controllers: they hold a hover from trim in closed loop, Reset() returns
-// them to their first-step state, and their settings carry no other kind's keys. Trajectories: finite samples whose
-// derivatives agree with central differences of the lower ones. Both: an unknown type names the key and every row.
+// The generic tests every registered kind passes (docs/extending.md): each row of ControllerKinds(),
+// TrajectoryKinds(), EstimatorKinds() and SensorProfiles() is built from its defaults and checked by the same
+// properties, so a kind added as one row is tested without a line of its own here. Controllers: they hold a hover
+// from trim in closed loop, Reset() returns them to their first-step state, and their settings carry no other kind's
+// keys. Trajectories: finite samples whose derivatives agree with central differences of the lower ones.
+// Estimators: in closed loop on RTK sensors they hold a hover and end usable, and carry no other kind's keys.
+// Sensor profiles: a scenario naming one flies its numbers with its default estimator. All: an unknown type names
+// the key and every row.
 #include <gtest/gtest.h>
 
 #include <cmath>
+#include <filesystem>
 #include <set>
 #include <variant>
 
@@ -14,6 +18,8 @@
 #include "helitrack/io/scenario_io.hpp"
 #include "helitrack/io/vehicle_io.hpp"
 #include "helitrack/model/trim.hpp"
+#include "helitrack/sim/metrics.hpp"
+#include "helitrack/sim/sensor_profiles.hpp"
 #include "test_util.hpp"
 
 namespace helitrack {
@@ -37,6 +43,18 @@ auto ReadDefaults(const Table& table, const std::string& type, const Context& co
   return table.Read(reader, context);
 }
 
+// A hover at kHoverPoint from rest at the paper plant's trim, no gust.
+const Vec3 kHoverPoint(0.0, 0.0, -1.0);
+SimulationSettings HoverFromTrim(const HelicopterParameters& vehicle, double duration_s) {
+  SimulationSettings sim;
+  sim.duration_s = duration_s;
+  sim.gust.enabled = false;
+  const HoverTrim trim = SolveHoverTrim(vehicle, sim.plant.force_model);
+  sim.initial_state.position_ned_m = kHoverPoint;
+  sim.initial_state.euler_rad = Vec3(trim.roll_rad, trim.pitch_rad, 0.0);
+  return sim;
+}
+
 class ControllerKind : public ::testing::TestWithParam<std::string> {};
 
 TEST_P(ControllerKind, BuildsFromDefaultsAndHoldsAHoverFromTrim) {
@@ -51,13 +69,8 @@ TEST_P(ControllerKind, BuildsFromDefaultsAndHoldsAHoverFromTrim) {
   EXPECT_DOUBLE_EQ(controller->SamplePeriod(), config.SamplePeriod());
   ASSERT_GT(config.SamplePeriod(), 0.0);
 
-  SimulationSettings sim;
-  sim.duration_s = kHoverDurationS;
-  sim.gust.enabled = false;
-  const HoverTrim trim = SolveHoverTrim(vehicle, sim.plant.force_model);
-  const Vec3 point(0.0, 0.0, -1.0);
-  sim.initial_state.position_ned_m = point;
-  sim.initial_state.euler_rad = Vec3(trim.roll_rad, trim.pitch_rad, 0.0);
+  const Vec3 point = kHoverPoint;
+  const SimulationSettings sim = HoverFromTrim(vehicle, kHoverDurationS);
   ASSERT_FALSE(ValidateSimulationSettings(sim, config.SamplePeriod()).has_value());
   const HoverTrajectory hover(point, 0.0);
   const SimulationResult result = Simulate(vehicle, sim, hover, *controller);
@@ -186,6 +199,121 @@ TEST_P(TrajectoryKind, BuildsFromDefaultsWithConsistentDerivatives) {
 INSTANTIATE_TEST_SUITE_P(EveryRow, TrajectoryKind, ::testing::ValuesIn(RowNames(io::TrajectoryKinds())),
                          [](const auto& info) { return info.param; });
 
+// ---- estimators ------------------------------------------------------------------------------------------------
+
+// A hover from rest at trim for 4 s with the tuned controller on the RTK sensors: what every estimator kind must fly
+// within (the RTK position error is ~1 cm; the tuned controller from trim holds within a few mm on the truth) [m].
+constexpr double kEstimatedHoverToleranceM = 0.05;
+constexpr double kEstimatedHoverDurationS = 4.0;
+
+io::EstimatorReadContext RtkContext() {
+  io::EstimatorReadContext context;
+  context.sensors.profile = "rtk";
+  context.sensors.settings = RtkSensorProfile();
+  context.gravity_mps2 = Vehicle().gravity_mps2;
+  return context;
+}
+
+class EstimatorKind : public ::testing::TestWithParam<std::string> {};
+
+TEST_P(EstimatorKind, BuildsFromDefaultsAndHoldsAHoverOnRtkSensors) {
+  const HelicopterParameters vehicle = Vehicle();
+  nlohmann::json resolved;
+  io::EstimatorConfig config;
+  config.settings = ReadDefaults(io::EstimatorKinds(), GetParam(), RtkContext(), &resolved);
+  EXPECT_EQ(config.TypeName(), GetParam());
+  EXPECT_EQ(resolved["type"], GetParam());
+  ASSERT_NE(io::EstimatorKinds().Make(config.settings), nullptr);
+
+  const Vec3 point = kHoverPoint;
+  SimulationSettings sim = HoverFromTrim(vehicle, kEstimatedHoverDurationS);
+  sim.sensing.sensors = RtkSensorProfile();
+  sim.sensing.make_estimator = io::MakeEstimatorFactory(config);
+  // Only the perfect estimator bypasses the sensors (the true state, as before estimators existed).
+  EXPECT_EQ(sim.sensing.Active(), GetParam() != "perfect");
+  io::ControllerConfig controller_config;
+  YAML::Node section = io::LoadYamlFile(test::kTunedController);
+  io::ConfigReader reader(section, "controller", nullptr);
+  controller_config.settings = io::ControllerKinds().Read(reader, vehicle);
+  const auto controller = io::MakeController(vehicle, controller_config);
+  ASSERT_FALSE(ValidateSimulationSettings(sim, controller->SamplePeriod()).has_value());
+  const SimulationResult result = Simulate(vehicle, sim, HoverTrajectory(point, 0.0), *controller);
+  ASSERT_FALSE(result.failed) << result.failure_reason;
+  double max_error_m = 0.0;
+  for (const SimulationSample& s : result.samples) max_error_m = std::max(max_error_m, (s.state.position_ned_m - point).norm());
+  EXPECT_LT(max_error_m, kEstimatedHoverToleranceM);
+  EXPECT_TRUE(ComputeMetrics(vehicle, sim, result).inputs_within_limits);
+  EXPECT_EQ(result.sensing.active, sim.sensing.Active());
+  if (sim.sensing.Active()) {
+    EXPECT_TRUE(IsUsable(result.samples.back().estimate.status));
+  }
+}
+
+TEST_P(EstimatorKind, RejectsTheKeysOfEveryOtherKind) {
+  nlohmann::json own;
+  ReadDefaults(io::EstimatorKinds(), GetParam(), RtkContext(), &own);
+  for (const auto& other : io::EstimatorKinds().rows()) {
+    if (other.name == GetParam()) continue;
+    nlohmann::json theirs;
+    ReadDefaults(io::EstimatorKinds(), other.name, RtkContext(), &theirs);
+    for (const auto& [key, value] : theirs.items()) {
+      if (own.contains(key)) continue;
+      YAML::Node section(YAML::NodeType::Map);
+      section["type"] = GetParam();
+      section[key] = YAML::Load(value.dump());
+      io::ConfigReader reader(section, "estimator", nullptr);
+      try {
+        io::EstimatorKinds().Read(reader, RtkContext());
+        ADD_FAILURE() << GetParam() << " accepted " << other.name << "'s key " << key;
+      } catch (const io::ConfigError& e) {
+        EXPECT_EQ(std::string(e.what()), "unknown setting 'estimator." + key + "'");
+      }
+    }
+  }
+}
+
+INSTANTIATE_TEST_SUITE_P(EveryRow, EstimatorKind, ::testing::ValuesIn(RowNames(io::EstimatorKinds())),
+                         [](const auto& info) { return info.param; });
+
+// ---- sensor profiles -------------------------------------------------------------------------------------------
+
+class SensorProfileRow : public ::testing::TestWithParam<std::string> {};
+
+// The paper's scenario with `sensors.profile` set and no estimator named: it flies the profile's numbers with the
+// profile's default estimator, for 3 s of the helix without failing, the inputs inside their limits.
+TEST_P(SensorProfileRow, AScenarioNamingItFliesItsNumbersWithItsDefaultEstimator) {
+  const io::SensorProfile& row = *io::SensorProfiles().Find(GetParam());
+  const io::Scenario sc =
+      io::LoadScenario(test::kPaperScenario, {{"sensors.profile=" + GetParam(), "duration_s=3"}, ""});
+  EXPECT_EQ(sc.sensor_profile, GetParam());
+  EXPECT_EQ(sc.resolved["sensors"]["profile"], GetParam());
+  EXPECT_EQ(sc.estimator.TypeName(), row.default_estimator);
+  EXPECT_EQ(sc.resolved["estimator"]["type"], row.default_estimator);
+  const SensorSettings expected = row.numbers();
+  const SensorSettings& flown = sc.simulation.sensing.sensors;
+  EXPECT_EQ(flown.imu.gyro_noise_density_radps_rthz, expected.imu.gyro_noise_density_radps_rthz);
+  EXPECT_EQ(flown.imu.accel_bias_turn_on_sigma_mps2, expected.imu.accel_bias_turn_on_sigma_mps2);
+  EXPECT_EQ(flown.gnss.position_sigma_m, expected.gnss.position_sigma_m);
+  EXPECT_EQ(flown.gnss.latency_s, expected.gnss.latency_s);
+  EXPECT_EQ(flown.heading.magnetometer_noise_t, expected.heading.magnetometer_noise_t);
+  EXPECT_EQ(flown.baro.noise_m, expected.baro.noise_m);
+  EXPECT_EQ(sc.simulation.sensing.Active(), row.default_estimator != "perfect");
+  const auto trajectory = io::MakeTrajectory(sc.trajectory);
+  const auto controller = io::MakeController(sc.vehicle, sc.controller);
+  const SimulationResult result = Simulate(sc.vehicle, sc.simulation, *trajectory, *controller);
+  ASSERT_FALSE(result.failed) << result.failure_reason;
+  EXPECT_TRUE(ComputeMetrics(sc.vehicle, sc.simulation, result).inputs_within_limits);
+}
+
+std::vector<std::string> ProfileNames() {
+  std::vector<std::string> names;
+  for (const io::SensorProfile& row : io::SensorProfiles().rows()) names.push_back(row.name);
+  return names;
+}
+
+INSTANTIATE_TEST_SUITE_P(EveryRow, SensorProfileRow, ::testing::ValuesIn(ProfileNames()),
+                         [](const auto& info) { return info.param; });
+
 // An unknown type: one message naming the key and every row, decided by the table.
 template <class Table, class Context>
 void ExpectUnknownTypeNamesEveryRow(const Table& table, const Context& context) {
@@ -206,15 +334,34 @@ void ExpectUnknownTypeNamesEveryRow(const Table& table, const Context& context) 
 TEST(KindTable, UnknownTypeNamesTheKeyAndEveryRow) {
   ExpectUnknownTypeNamesEveryRow(io::ControllerKinds(), Vehicle());
   ExpectUnknownTypeNamesEveryRow(io::TrajectoryKinds(), io::TrajectoryReadContext{});
+  ExpectUnknownTypeNamesEveryRow(io::EstimatorKinds(), RtkContext());
+  // The profiles: the same message for their key.
+  YAML::Node section(YAML::NodeType::Map);
+  section["profile"] = "no_such_profile";
+  try {
+    io::ReadSensors(io::ConfigReader(section, "sensors", nullptr), 0.001);
+    ADD_FAILURE() << "an unknown sensor profile was accepted";
+  } catch (const io::ConfigError& e) {
+    EXPECT_EQ(std::string(e.what()), "sensors.profile must be one of " + io::SensorProfiles().Names() +
+                                         ", got 'no_such_profile'");
+    for (const auto& row : io::SensorProfiles().rows()) EXPECT_NE(std::string(e.what()).find(row.name), std::string::npos);
+  }
 }
 
 TEST(KindTable, EveryShippedScenarioFliesAKindOfTheTable) {
-  std::set<std::string> controller_types;
-  for (const char* file : {"config/paper_helix.yaml", "config/xcell_full_wind.yaml", "config/aggressive_helix.yaml"}) {
-    const io::Scenario s = io::LoadScenario(test::SourcePath(file));
+  std::set<std::string> estimator_types;
+  for (const auto& entry : std::filesystem::directory_iterator(test::SourcePath("config"))) {
+    if (entry.path().extension() != ".yaml") continue;
+    const std::string file = entry.path().filename().string();
+    const io::Scenario s = io::LoadScenario(entry.path().string());
     EXPECT_EQ(s.resolved["controller"]["type"], s.controller.TypeName()) << file;
     EXPECT_EQ(s.resolved["trajectory"]["type"], s.trajectory.TypeName()) << file;
+    EXPECT_EQ(s.resolved["estimator"]["type"], s.estimator.TypeName()) << file;
+    EXPECT_EQ(s.resolved["sensors"]["profile"], s.sensor_profile) << file;
+    EXPECT_EQ(s.simulation.sensing.Active(), s.estimator.TypeName() != "perfect") << file;
+    estimator_types.insert(s.estimator.TypeName());
   }
+  EXPECT_EQ(estimator_types, (std::set<std::string>{"perfect", "ekf"}));  // the shipped files fly both kinds
 }
 
 // The table itself refuses a settings alternative without a row, a duplicate name and a default that is no row:
@@ -241,6 +388,14 @@ TEST(KindTable, RefusesAnIncompleteOrAmbiguousTable) {
                std::logic_error);
   EXPECT_THROW(TwoKinds("thing", "z", {TwoKinds::MakeRow("a", &ReadA, &MakeA), TwoKinds::MakeRow("b", &ReadB, &MakeB)}),
                std::logic_error);
+  // A name table (the sensor profiles): unique names, a default that is a row.
+  struct Named {
+    std::string name;
+  };
+  using Names = io::NameTable<Named>;
+  EXPECT_NO_THROW(Names("thing", "kind", "a", {{"a"}, {"b"}}));
+  EXPECT_THROW(Names("thing", "kind", "a", {{"a"}, {"a"}}), std::logic_error);
+  EXPECT_THROW(Names("thing", "kind", "z", {{"a"}, {"b"}}), std::logic_error);
 }
 
 }  // namespace

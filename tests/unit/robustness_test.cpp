@@ -20,11 +20,11 @@ namespace helitrack {
 namespace {
 
 namespace fs = std::filesystem;
-const std::string kCli = HELITRACK_CLI;
-const std::string kPaperScenario = test::SourcePath("config/paper_helix.yaml");
-const std::string kPaperController = test::SourcePath("config/controllers/mpc_backstepping_paper.yaml");
-const std::string kTunedController = test::SourcePath("config/controllers/mpc_backstepping_tuned.yaml");
-const std::string kRobustController = test::SourcePath("config/controllers/mpc_backstepping_robust.yaml");
+using test::kCli;
+using test::kPaperScenario;
+using test::kPaperController;
+using test::kTunedController;
+using test::kRobustController;
 
 using test::ReadFile;
 

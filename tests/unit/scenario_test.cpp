@@ -16,8 +16,9 @@ namespace helitrack {
 namespace {
 
 namespace fs = std::filesystem;
-const std::string kCli = HELITRACK_CLI;
-const std::string kPaperScenario = test::SourcePath("config/paper_helix.yaml");
+using test::kCli;
+using test::kPaperScenario;
+using test::kFullWindScenario;
 
 TEST(Scenario, PaperScenarioResolvesToSectionV) {
   const io::Scenario s = io::LoadScenario(kPaperScenario);
@@ -91,7 +92,6 @@ TEST(Scenario, ConstrainedControllerIsThePapersWithTheConstraintsOnly) {
 // The controller rule: a controller chosen on the command line replaces the scenario's whole controller section
 // (the scenario's settings beside its own file go with it, and a note says so); --set controller.KEY then applies to
 // the controller flown. `run --set controller.file=` and `compare --controllers` resolve the same settings.
-const std::string kFullWindScenario = test::SourcePath("config/xcell_full_wind.yaml");
 
 TEST(ControllerRule, ScenarioOverridesApplyToTheScenariosOwnController) {
   const io::Scenario s = io::LoadScenario(kFullWindScenario);

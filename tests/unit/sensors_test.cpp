@@ -9,6 +9,7 @@
 #include "helitrack/math/chi_square.hpp"
 #include "helitrack/math/rk4.hpp"
 #include "helitrack/model/trim.hpp"
+#include "helitrack/sim/sensor_profiles.hpp"
 #include "helitrack/sim/sensors.hpp"
 #include "sensing_test_util.hpp"
 
@@ -34,7 +35,7 @@ void ExpectVarianceConsistent(const std::vector<double>& x, double sigma, const 
 }
 
 ImuSensorSettings WhiteOnlyImu() {
-  ImuSensorSettings s = SensorProfileSettings(SensorProfile::kRtk).imu;
+  ImuSensorSettings s = RtkSensorProfile().imu;
   s.gyro_bias_turn_on_sigma_radps = s.accel_bias_turn_on_sigma_mps2 = 0.0;
   s.gyro_bias_random_walk_radps_rts = s.accel_bias_random_walk_mps2_rts = 0.0;
   s.gyro_resolution_radps = s.accel_resolution_mps2 = 0.0;
@@ -180,7 +181,7 @@ TEST(GnssSensor, DeliversAfterTheLatencyStampedWithTheTimeOfValidity) {
 }
 
 TEST(GnssSensor, NoiseVarianceMatchesTheProfileAndOutagesDropSolutions) {
-  GnssSensorSettings s = SensorProfileSettings(SensorProfile::kStandard).gnss;
+  GnssSensorSettings s = StandardSensorProfile().gnss;
   s.latency_s = 0.0;
   s.outage_start_s = 10.0;
   s.outage_duration_s = 5.0;
@@ -214,7 +215,7 @@ TEST(HeadingSensor, MagnetometerReadsTheEarthFieldInBodyAxesPlusHardIron) {
 }
 
 TEST(BaroSensor, NoiseAndDriftStatistics) {
-  BaroSensorSettings s = SensorProfileSettings(SensorProfile::kRtk).baro;
+  BaroSensorSettings s = RtkSensorProfile().baro;
   s.drift_random_walk_mrts = 0.0;
   BaroSensor baro(s);
   baro.Reset(5);
@@ -224,7 +225,7 @@ TEST(BaroSensor, NoiseAndDriftStatistics) {
 }
 
 TEST(Sensors, SameSeedGivesBitIdenticalStreamsAndAnotherSeedDoesNot) {
-  const SensorSettings s = SensorProfileSettings(SensorProfile::kRtk);
+  const SensorSettings s = RtkSensorProfile();
   const test::AnalyticFlight flight;
   const auto stream = [&](std::uint64_t seed) {
     ImuSensor imu(s.imu, kG);
@@ -260,15 +261,15 @@ TEST(Sensors, SameSeedGivesBitIdenticalStreamsAndAnotherSeedDoesNot) {
 }
 
 TEST(Sensors, BadSettingsNameTheKey) {
-  SensorSettings s = SensorProfileSettings(SensorProfile::kRtk);
+  SensorSettings s = RtkSensorProfile();
   EXPECT_FALSE(ValidateSensorSettings(s, 0.001).has_value());
   s.imu.gyro_noise_density_radps_rthz = -1.0;
   EXPECT_NE(ValidateSensorSettings(s, 0.001).value_or("").find("sensors.imu.gyro_noise_density_radps_rthz"),
             std::string::npos);
-  s = SensorProfileSettings(SensorProfile::kRtk);
+  s = RtkSensorProfile();
   s.gnss.rate_hz = 30.0;  // 33.3 ms is no multiple of 1 ms
   EXPECT_NE(ValidateSensorSettings(s, 0.001).value_or("").find("sensors.gnss.rate_hz"), std::string::npos);
-  s = SensorProfileSettings(SensorProfile::kRtk);
+  s = RtkSensorProfile();
   s.imu.rate_hz = 300.0;
   EXPECT_NE(ValidateSensorSettings(s, 0.001).value_or("").find("sensors.imu.rate_hz"), std::string::npos);
 }

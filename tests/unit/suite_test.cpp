@@ -18,7 +18,7 @@ namespace helitrack {
 namespace {
 
 namespace fs = std::filesystem;
-const std::string kCli = HELITRACK_CLI;
+using test::kCli;
 
 // a = a_trim + A sin(w t) over whole periods: RMS from trim A / sqrt(2), travel 4 A per period = 2 A w / pi per
 // second; b sits on +tilt_max for the first quarter of the samples; T_T steps once by 2 N.

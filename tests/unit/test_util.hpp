@@ -76,6 +76,17 @@ const char* SourceDir();
 const char* CliPath();
 std::string SourcePath(const std::string& relative);
 
+/// The program under test and the shipped files the tests fly, as paths (inline: each is built once, before any
+/// test file's own constants that use it).
+inline const std::string kCli = CliPath();
+inline const std::string kPaperScenario = SourcePath("config/paper_helix.yaml");
+inline const std::string kFullWindScenario = SourcePath("config/xcell_full_wind.yaml");
+inline const std::string kRtkScenario = SourcePath("config/paper_helix_rtk.yaml");
+inline const std::string kPaperController = SourcePath("config/controllers/mpc_backstepping_paper.yaml");
+inline const std::string kTunedController = SourcePath("config/controllers/mpc_backstepping_tuned.yaml");
+inline const std::string kRobustController = SourcePath("config/controllers/mpc_backstepping_robust.yaml");
+inline const std::string kPidController = SourcePath("config/controllers/cascaded_pid.yaml");
+
 /// The bytes of a file ("" when it cannot be read).
 inline std::string ReadFile(const std::filesystem::path& p) {
   std::ifstream in(p, std::ios::binary);

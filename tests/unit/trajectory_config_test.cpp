@@ -15,7 +15,7 @@
 namespace helitrack {
 namespace {
 
-const std::string kCli = HELITRACK_CLI;
+using test::kCli;
 
 std::string Scenario(const std::string& trajectory) {
   return "duration_s: 4.0\n"

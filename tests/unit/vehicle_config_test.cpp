@@ -11,7 +11,7 @@
 namespace helitrack {
 namespace {
 
-const std::string kCli = HELITRACK_CLI;
+using test::kCli;
 
 TEST(VehicleFile, ShippedFileEqualsThePaperDefaults) {
   const HelicopterParameters loaded = io::LoadVehicleFile(test::SourcePath("config/vehicles/xcell60.yaml"));

@@ -27,12 +27,14 @@
 // from the mean specific force, gyro bias from the mean rate, yaw from the heading sensor, position from GNSS).
 #include <array>
 #include <optional>
+#include <span>
 #include <string>
 
 #include <Eigen/Core>
 #include <Eigen/Geometry>
 
 #include "helitrack/control/state_estimator.hpp"
+#include "helitrack/math/validation.hpp"
 
 namespace helitrack {
 
@@ -77,6 +79,10 @@ struct ErrorStateEkfSettings {
   double reset_timeout_s = 2.0;        ///< GNSS rejected for longer: reset position/velocity to it [s]
   double alignment_duration_s = 2.0;   ///< at rest, before the first solution [s]
 };
+
+/// The scalar settings a scenario's `estimator:` section may set, with their sign rules (names relative to
+/// "estimator."): the reader reads and ValidateErrorStateEkfSettings checks the same list.
+std::span<const ScalarField<ErrorStateEkfSettings>> ErrorStateEkfScalarFields();
 
 /// One-line message naming the first invalid setting (relative to "estimator."), or nothing.
 std::optional<std::string> ValidateErrorStateEkfSettings(const ErrorStateEkfSettings& settings);
@@ -138,6 +144,10 @@ class ErrorStateEkf final : public StateEstimator {
   void FeedBaro(const BaroSample& sample) noexcept override;
   EstimatorStatus Output(EstimatorOutput* output) const noexcept override;
   const EstimatorCounters& counters() const noexcept override { return counters_; }
+  /// The alignment at rest, then the fusion horizon the filter runs behind the newest IMU sample.
+  [[nodiscard]] double AlignmentTimeS() const noexcept override {
+    return settings_.alignment_duration_s + settings_.fusion_horizon_s;
+  }
 
   // The filter at its fusion horizon (for consistency tests and logs).
   [[nodiscard]] double filter_time_s() const { return filter_time_s_; }

@@ -95,6 +95,10 @@ class StateEstimator {
   /// The estimate at the time of the latest IMU sample.
   virtual EstimatorStatus Output(EstimatorOutput* output) const noexcept = 0;
   virtual const EstimatorCounters& counters() const noexcept = 0;
+  /// How long the vehicle must sit at rest before take-off for the output to be flown on: the estimator's alignment
+  /// and whatever it runs behind the newest sample [s]. The simulator runs the sensors that long, and a little more,
+  /// before t = 0 (SensingLoop::AlignAtRest).
+  [[nodiscard]] virtual double AlignmentTimeS() const noexcept { return 0.0; }
 };
 
 /// Perfect feedback: the true state, set by the simulator with SetTruth, passed through unchanged with zero

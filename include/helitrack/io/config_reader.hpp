@@ -4,8 +4,9 @@
 // as resolved. Errors are one line that names the dotted path of the offending key, in the one style of every
 // settings message: "KEY must be CONDITION, got VALUE" (FieldError).
 #include <memory>
-#include <nlohmann/json.hpp>
 #include <cstdint>
+#include <nlohmann/json.hpp>
+#include <span>
 #include <stdexcept>
 #include <string>
 #include <utility>
@@ -48,6 +49,12 @@ void MergeInto(YAML::Node base, const YAML::Node& overlay);
 /// `from` entry becomes its `to`; a `from` ending in '.' renames every word it begins ("gust." -> "wind.gust.").
 std::string RenameFields(const std::string& message, const std::vector<std::pair<std::string, std::string>>& renames);
 
+/// The one message for a name that is none of a fixed set (an enum's value, a kind's or a profile's type):
+/// "KEY must be one of a|b|c, got 'x'". `names` lists them as "a|b|c".
+inline std::string OneOfMessage(const std::string& key_path, const std::string& names, const std::string& got) {
+  return FieldError(key_path, "one of " + names, "'" + got + "'");
+}
+
 class ConfigReader {
  public:
   /// `node` must be a map (or null, read as empty). `resolved` (may be null) receives every setting used.
@@ -81,7 +88,13 @@ class ConfigReader {
     }
     std::string options;
     for (const auto& n : names) options += (options.empty() ? "" : "|") + n.first;
-    throw ConfigError(FieldError(Path(key), "one of " + options, "'" + text + "'"));
+    throw ConfigError(OneOfMessage(Path(key), options, text));
+  }
+
+  /// Reads every field of the list into *s (optional keys, as Read): the list its validator checks.
+  template <class Settings>
+  void ReadFields(std::span<const ScalarField<Settings>> fields, Settings* s) {
+    for (const ScalarField<Settings>& f : fields) Read(f.name, &(s->*f.member));
   }
 
   bool Has(const std::string& key) const;

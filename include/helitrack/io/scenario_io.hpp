@@ -1,8 +1,9 @@
 #pragma once
 // Scenario files (config/*.yaml): vehicle, plant, initial state, trajectory, wind and controller of one run.
 // A section may name a file (`vehicle: {file: vehicles/xcell60.yaml}`, `controller: {file: ...}`, paths relative to
-// the scenario) and override what it needs beside it; `--set a.b=value` overrides any scalar last. The controller
-// and trajectory sections select their kind with `type:` (io/kinds/, docs/extending.md).
+// the scenario) and override what it needs beside it; `--set a.b=value` overrides any scalar last. The controller,
+// trajectory and estimator sections select their kind with `type:`, the sensors section its profile with
+// `profile:` (io/kinds/, docs/extending.md).
 #include <memory>
 #include <nlohmann/json.hpp>
 #include <string>
@@ -11,6 +12,8 @@
 #include "helitrack/control/controller.hpp"
 #include "helitrack/control/reference.hpp"
 #include "helitrack/io/kinds/controller_kinds.hpp"
+#include "helitrack/io/kinds/estimator_kinds.hpp"
+#include "helitrack/io/kinds/sensor_kinds.hpp"
 #include "helitrack/io/kinds/trajectory_kinds.hpp"
 #include "helitrack/model/parameters.hpp"
 #include "helitrack/sim/simulation.hpp"
@@ -26,6 +29,9 @@ struct Scenario {
   SimulationSettings simulation;
   TrajectoryConfig trajectory;
   ControllerConfig controller;
+  std::string sensor_profile = "perfect";  ///< `sensors.profile`: its numbers are simulation.sensing.sensors
+  /// `estimator:`; simulation.sensing.make_estimator builds it (MakeEstimatorFactory), none for perfect.
+  EstimatorConfig estimator;
   nlohmann::json resolved;  ///< every setting used, as resolved (defaults included)
   /// What the user should know about how the files and options combined (e.g. scenario settings of a controller
   /// that a command-line controller replaced); one line each, printed by the CLI.

@@ -41,13 +41,37 @@ struct ScalarRule {
   bool strictly_positive;
 };
 
+/// The message of a scalar that breaks its rule, or nothing.
+inline std::optional<std::string> CheckScalar(const std::string& name, double value, bool strictly_positive) {
+  if (!std::isfinite(value)) return FieldError(name, "finite", value);
+  if (strictly_positive && !(value > 0.0)) return FieldError(name, "positive", value);
+  if (!strictly_positive && value < 0.0) return FieldError(name, "non-negative", value);
+  return std::nullopt;
+}
+
 /// The message of the first scalar that breaks its rule, or nothing.
 inline std::optional<std::string> CheckScalars(std::span<const ScalarRule> rules) {
-  for (const ScalarRule& s : rules) {
-    if (!std::isfinite(s.value)) return FieldError(s.name, "finite", s.value);
-    if (s.strictly_positive && !(s.value > 0.0)) return FieldError(s.name, "positive", s.value);
-    if (!s.strictly_positive && s.value < 0.0) return FieldError(s.name, "non-negative", s.value);
-  }
+  for (const ScalarRule& s : rules)
+    if (auto error = CheckScalar(s.name, s.value, s.strictly_positive)) return error;
+  return std::nullopt;
+}
+
+/// A scalar field of a settings struct: its name as the file writes it relative to the struct, the member, and its
+/// sign rule (as ScalarRule). One list per struct serves both its validator (CheckScalarFields) and the file's
+/// reader (io::ConfigReader::ReadFields), so that a key is spelled once.
+template <class Settings>
+struct ScalarField {
+  const char* name;
+  double Settings::*member;
+  bool strictly_positive;
+};
+
+/// The message of the first field of `s` that breaks its rule, its name after `prefix` ("sensors.imu."), or nothing.
+template <class Settings>
+std::optional<std::string> CheckScalarFields(const Settings& s, std::span<const ScalarField<Settings>> fields,
+                                             const std::string& prefix = "") {
+  for (const ScalarField<Settings>& f : fields)
+    if (auto error = CheckScalar(prefix + f.name, s.*f.member, f.strictly_positive)) return error;
   return std::nullopt;
 }
 

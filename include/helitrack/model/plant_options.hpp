@@ -2,9 +2,11 @@
 // What the plant simulates beyond the paper's rigid body: the force model (eq 9 or 10) and the optional actuator and
 // drag dynamics with their vehicle numbers (docs/plant-fidelity.md).
 #include <optional>
+#include <span>
 #include <string>
 
 #include "helitrack/math/types.hpp"
+#include "helitrack/math/validation.hpp"
 
 namespace helitrack {
 
@@ -50,6 +52,11 @@ struct PlantOptions {
   bool fuselage_drag = false;
   PlantDynamicsParameters dynamics{};
 };
+
+/// The scalar fields of PlantDynamicsParameters with their sign rules, named as the file writes them under
+/// `plant.dynamics.` (all but drag_area_m2, a vector): the scenario reader reads and ValidateDynamicsParameters
+/// checks the same list.
+std::span<const ScalarField<PlantDynamicsParameters>> DynamicsScalarFields();
 
 /// Returns a one-line message naming the first non-physical field relative to the struct (e.g.
 /// "servo_damping_ratio ..."; the caller adds "plant.dynamics."), or nothing when every field is valid. Fields are

@@ -1,7 +1,9 @@
 #pragma once
 // The sensing loop of the closed-loop simulation (docs/sensing.md): sensors sampled on the plant-step grid at their
-// own rates, GNSS delivered after its latency, and the state estimator between them and the controller. With the
-// `perfect` profile and estimator nothing here runs and the controller sees the true state (MeasureState).
+// own rates, GNSS delivered after its latency, and the state estimator between them and the controller. Without an
+// estimator (the `perfect` one) nothing here runs and the controller sees the true state (MeasureState).
+#include <functional>
+#include <memory>
 #include <optional>
 #include <string>
 #include <vector>
@@ -13,27 +15,37 @@
 
 namespace helitrack {
 
-enum class EstimatorType { kPerfect, kErrorStateEkf };
+/// Builds the state estimator of one run: every run, and every flight of a study on its own thread, builds its own.
+/// The scenario reader makes one from the `estimator:` section (io/kinds/estimator_kinds.hpp); the simulator only
+/// calls it, so it knows no estimator kind.
+using EstimatorFactory = std::function<std::unique_ptr<StateEstimator>()>;
 
 struct SensingSettings {
   SensorSettings sensors;
-  EstimatorType estimator = EstimatorType::kPerfect;
-  ErrorStateEkfSettings ekf;  ///< used with kErrorStateEkf; by default the sensors' datasheet numbers
-  [[nodiscard]] bool Active() const { return estimator != EstimatorType::kPerfect; }
+  /// The estimator between the sensors and the controller. None (the default): perfect feedback, no sensor runs.
+  EstimatorFactory make_estimator;
+  [[nodiscard]] bool Active() const { return static_cast<bool>(make_estimator); }
 };
 
 /// The filter's settings that describe the sensors, copied from them (the filter knows its sensors' datasheets);
 /// the fusion horizon covers the GNSS latency plus one IMU period.
 ErrorStateEkfSettings EkfSettingsFromSensors(const SensorSettings& sensors, double gravity_mps2);
 
-/// One-line message naming the first invalid key ("sensors.*" or "estimator.*"), or nothing. The EKF aligns at
-/// rest, so it needs an initial state at rest.
-std::optional<std::string> ValidateSensingSettings(const SensingSettings& settings, double plant_step_s,
-                                                   const PlantState& initial_state);
+/// One-line message naming the first invalid sensor key ("sensors.*"), or nothing (ValidateSensorSettings). The
+/// estimator is checked where it is made: an ErrorStateEkf by ValidateEkfWithSensors.
+std::optional<std::string> ValidateSensingSettings(const SensingSettings& settings, double plant_step_s);
+
+/// The error-state EKF against the (valid) sensors it is fed and the start of the flight: its IMU ring holds the
+/// GNSS latency, its IMU period is the IMU's, its fusion horizon covers the latency, and the vehicle starts at rest
+/// (the filter aligns at rest). A message naming the keys ("estimator.*", "sensors.*", "initial_state.*"), or
+/// nothing.
+std::optional<std::string> ValidateEkfWithSensors(const ErrorStateEkfSettings& ekf, const SensorSettings& sensors,
+                                                  const PlantState& initial_state);
 
 /// Sensors + estimator of one run. Setup allocates; Step never does.
 class SensingLoop {
  public:
+  /// `settings` must be Active(); throws std::invalid_argument if its factory builds no estimator.
   SensingLoop(const SensingSettings& settings, double plant_step_s, double gravity_mps2);
 
   /// Reseeds every sensor and resets the estimator.
@@ -64,8 +76,7 @@ class SensingLoop {
   GnssSensor gnss_;
   HeadingSensor heading_;
   BaroSensor baro_;
-  std::optional<ErrorStateEkf> ekf_;
-  StateEstimator* estimator_ = nullptr;
+  std::unique_ptr<StateEstimator> estimator_;
   Vec3 previous_kinematic_wind_ = Vec3::Zero();
   bool has_previous_wind_ = false;
   // Truth at each GNSS time of validity, to score the raw solutions (a ring; sized at construction).

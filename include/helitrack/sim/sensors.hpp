@@ -2,22 +2,22 @@
 // Seeded, deterministic sensor models between the plant and the estimator (docs/sensing.md): a strapdown IMU,
 // a GNSS receiver with latency, a heading sensor (magnetometer or dual-antenna GNSS yaw) and a barometer. Each
 // sensor owns a std::mt19937_64 seeded from the scenario's sensor seed, so a seed gives bit-identical streams (with
-// one standard library: std::normal_distribution is implementation-defined). Profiles `perfect | rtk | standard`
-// carry datasheet numbers (docs/sensing.md names each source).
+// one standard library: std::normal_distribution is implementation-defined). The datasheet numbers of the shipped
+// sensor sets are in sim/sensor_profiles.hpp (docs/sensing.md names each source).
 #include <cstdint>
 #include <limits>
 #include <optional>
 #include <random>
+#include <span>
 #include <string>
 #include <vector>
 
 #include "helitrack/control/state_estimator.hpp"
 #include "helitrack/math/types.hpp"
+#include "helitrack/math/validation.hpp"
 #include "helitrack/model/helicopter.hpp"
 
 namespace helitrack {
-
-enum class SensorProfile { kPerfect, kRtk, kStandard };
 
 struct ImuSensorSettings {
   double rate_hz = 200.0;
@@ -61,8 +61,8 @@ struct BaroSensorSettings {
   double datum_offset_m = 0.0;           ///< constant: the barometer's altitude of the NED origin [m]
 };
 
+/// The sensors of a run. The defaults are noise-free (the `perfect` profile, whose sensors the simulator does not run).
 struct SensorSettings {
-  SensorProfile profile = SensorProfile::kPerfect;
   std::uint64_t seed = 1;
   ImuSensorSettings imu;
   GnssSensorSettings gnss;
@@ -70,9 +70,13 @@ struct SensorSettings {
   BaroSensorSettings baro;
 };
 
-/// The numbers of a profile (docs/sensing.md, with sources). kPerfect: noise-free, and the simulator bypasses
-/// sensors and estimator entirely.
-SensorSettings SensorProfileSettings(SensorProfile profile);
+/// The scalar settings of each sensor with their sign rules, named as the scenario file writes them under
+/// `sensors.imu.`, `sensors.gnss.`, `sensors.heading.`, `sensors.baro.`: the scenario reader reads and
+/// ValidateSensorSettings checks the same lists.
+std::span<const ScalarField<ImuSensorSettings>> ImuScalarFields();
+std::span<const ScalarField<GnssSensorSettings>> GnssScalarFields();
+std::span<const ScalarField<HeadingSensorSettings>> HeadingScalarFields();
+std::span<const ScalarField<BaroSensorSettings>> BaroScalarFields();
 
 /// One-line message naming the first invalid field (keys as in the scenario file, "sensors.imu.rate_hz ..."), or
 /// nothing. Every sensor period must be an integer multiple of the plant step.
