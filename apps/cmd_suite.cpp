@@ -17,6 +17,7 @@
 #include "helitrack/io/work_limits.hpp"
 #include "helitrack/math/statistics.hpp"
 #include "feasibility.hpp"
+#include "helitrack/study/metric_table.hpp"
 #include "helitrack/study/runner.hpp"
 #include "progress.hpp"
 
@@ -32,50 +33,21 @@ struct SuiteFlight {
   FeasibilityReport feasibility;
 };
 
-// The table's columns: name, unit scale, JSON pointer into a flight entry.
-struct Column {
-  const char* header;
-  const char* pointer;
-  double scale;
-  const char* format;
-};
-
-const std::vector<Column> kColumns = {
-    {"rms error [m]", "/metrics/rms_pos_error_m", 1.0, "{:.4f}"},
-    {"rms last 10 s [m]", "/metrics/rms_pos_error_last10s_m", 1.0, "{:.4f}"},
-    {"max error [m]", "/metrics/max_pos_error_m", 1.0, "{:.3f}"},
-    {"max after gust [m]", "/metrics/max_pos_error_after_gust_m", 1.0, "{:.3f}"},
-    {"recovery [s]", "/metrics/recovery_time_s", 1.0, "{:.2f}"},
-    {"saturated [%]", "/metrics/saturated_fraction", 100.0, "{:.1f}"},
-    {"T_M rms from trim [N]", "/metrics/input_cost/T_M/rms_from_trim_N", 1.0, "{:.2f}"},
-    {"T_M travel [N/s]", "/metrics/input_cost/T_M/travel_N_per_s", 1.0, "{:.1f}"},
-    {"T_T travel [N/s]", "/metrics/input_cost/T_T/travel_N_per_s", 1.0, "{:.1f}"},
-    {"a travel [rad/s]", "/metrics/input_cost/a/travel_rad_per_s", 1.0, "{:.3f}"},
-    {"b travel [rad/s]", "/metrics/input_cost/b/travel_rad_per_s", 1.0, "{:.3f}"},
-    {"a on limit [%]", "/metrics/input_cost/a/on_limit_fraction", 100.0, "{:.1f}"},
-    {"b on limit [%]", "/metrics/input_cost/b/on_limit_fraction", 100.0, "{:.1f}"},
-    {"T_T on limit [%]", "/metrics/input_cost/T_T/on_limit_fraction", 100.0, "{:.1f}"},
-};
-
-std::optional<double> Value(const nlohmann::json& entry, const Column& c) {
-  const nlohmann::json::json_pointer pointer(c.pointer);
-  if (!entry.contains(pointer) || entry.at(pointer).is_null()) return std::nullopt;
-  return c.scale * entry.at(pointer).get<double>();
-}
-
-std::string Cell(const std::optional<double>& v, const char* format) {
-  return v ? fmt::format(fmt::runtime(format), *v) : std::string("n/a");
-}
+// The table's columns are the comparison's (study/metric_table.hpp): one list for both tables.
+using study::ColumnCell;
+using study::ColumnValue;
+using study::MetricColumn;
+using study::MetricColumns;
 
 // Median and worst (largest: every column is a cost) over the suite's scenarios for one controller; flights where the
 // metric does not apply (n/a) are left out.
 nlohmann::json Summary(const nlohmann::json& flights, const std::string& controller) {
   nlohmann::json summary = nlohmann::json::object();
-  for (const Column& c : kColumns) {
+  for (const MetricColumn& c : MetricColumns()) {
     std::vector<double> values;
     for (const auto& f : flights)
       if (f["controller"] == controller)
-        if (const auto v = Value(f, c)) values.push_back(*v);
+        if (const auto v = ColumnValue(f, c)) values.push_back(*v);
     if (values.empty()) {
       summary[c.pointer] = {{"median", nullptr}, {"worst", nullptr}, {"count", 0}};
     } else {
@@ -93,25 +65,19 @@ nlohmann::json Summary(const nlohmann::json& flights, const std::string& control
 
 std::string MarkdownTable(const nlohmann::json& flights, const std::vector<std::string>& controllers,
                           const nlohmann::json& summaries, const std::string& command) {
-  std::string md = "# Scenario suite\n\n`" + command + "`\n\n| scenario | controller |";
-  std::string rule = "|---|---|";
-  for (const Column& c : kColumns) {
-    md += fmt::format(" {} |", c.header);
-    rule += "---|";
-  }
-  md += " failed |\n" + rule + "---|\n";
+  std::string md = "# Scenario suite\n\n`" + command + "`\n\n| scenario | controller |" + study::ColumnHeaders() +
+                   " failed |\n|---|---|" + study::ColumnRule() + "---|\n";
   for (const auto& f : flights) {
     md += fmt::format("| {} | {} |", f["scenario"].get<std::string>(), f["controller"].get<std::string>());
-    for (const Column& c : kColumns) md += fmt::format(" {} |", Cell(Value(f, c), c.format));
+    md += study::ColumnCells(f);
     md += f["metrics"]["failed"].get<bool>() ? " yes |\n" : " no |\n";
   }
   for (const std::string& name : controllers) {
     for (const char* statistic : {"median", "worst"}) {
       md += fmt::format("| **{}** | {} |", statistic, name);
-      for (const Column& c : kColumns) {
+      for (const MetricColumn& c : MetricColumns()) {
         const nlohmann::json& s = summaries[name][c.pointer][statistic];
-        const std::string cell = s.is_null() ? std::string("n/a") : fmt::format(fmt::runtime(c.format), s.get<double>());
-        md += fmt::format(" {} |", cell);
+        md += fmt::format(" {} |", ColumnCell(s.is_null() ? std::nullopt : std::optional<double>(s.get<double>()), c));
       }
       const bool worst = statistic == std::string("worst");
       md += worst ? fmt::format(" {} failed |\n", summaries[name]["failed_flights"].get<int>()) : std::string(" |\n");
@@ -186,17 +152,14 @@ int RunSuite(const SuiteCliOptions& o) {
       const SuiteFlight& flight = flights[i];
       const study::FlightRecord& r = *records[i];
       const RunMetrics& m = r.metrics;
-      entries.push_back({{"scenario", flight.scenario_name},
-                         {"controller", flight.controller_name},
-                         {"scenario_file", flight.scenario.source_path},
-                         {"metrics", io::MetricsToJson(m)},
-                         {"timing",
-                          {{"controller_step_us_p50", m.controller_step_us_p50},
-                           {"controller_step_us_p99", m.controller_step_us_p99},
-                           {"wall_s", m.wall_s},
-                           {"realtime_factor", m.realtime_factor}}},
-                         {"reference_feasibility", FeasibilityToJson(flight.feasibility)},
-                         {"failure_reason", r.failure_reason}});
+      // The record as the study runner writes it (metrics, timing, failure_reason), named and with its reference.
+      nlohmann::json entry = study::FlightRecordToJson(r);
+      entry.erase("flight");
+      entry.update({{"scenario", flight.scenario_name},
+                    {"controller", flight.controller_name},
+                    {"scenario_file", flight.scenario.source_path},
+                    {"reference_feasibility", FeasibilityToJson(flight.feasibility)}});
+      entries.push_back(std::move(entry));
       any_failed = any_failed || m.failed;
       if (!o.quiet)
         fmt::print("{:<20} {:<32} rms {:.4f} m, max {:.3f} m{}\n", flight.scenario_name, flight.controller_name,

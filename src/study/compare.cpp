@@ -9,6 +9,7 @@
 #include "helitrack/io/config_reader.hpp"
 #include "helitrack/io/results_io.hpp"
 #include "helitrack/io/scenario_io.hpp"
+#include "helitrack/study/feasibility.hpp"
 
 namespace helitrack::study {
 namespace {
@@ -17,31 +18,24 @@ namespace fs = std::filesystem;
 
 std::string MarkdownTable(const std::string& scenario, const nlohmann::json& entries) {
   std::string md = fmt::format("# Comparison on `{}`\n\n", scenario);
-  md += "| controller | rms error last 10 s [m] | max error after gust [m] | recovery to 0.1 m [s] | rms error [m] | "
-        "max error [m] | max abs a [rad] | max abs b [rad] | T_M range [N] | T_T range [N] | saturated [%] | "
-        "inputs within limits | step p50 [us] | failed |\n";
-  md += "|---|---|---|---|---|---|---|---|---|---|---|---|---|---|\n";
+  md += "| controller |" + ColumnHeaders() +
+        " T_M range [N] | T_T range [N] | reference feasible | inputs within limits | step p50 [us] | failed |\n";
+  md += "|---|" + ColumnRule() + "---|---|---|---|---|---|\n";
   for (const auto& e : entries) {
     const nlohmann::json& m = e["metrics"];
-    md += fmt::format("| {} | {} | {} | {} | {} | {} | {} | {} | {:.2f} .. {:.2f} | {:.2f} .. {:.2f} | {:.1f} | {} | {:.2f} | {} |\n",
-                      e["name"].get<std::string>(), FormatCell(m["rms_pos_error_last10s_m"]),
-                      FormatCell(m["max_pos_error_after_gust_m"]), FormatCell(m["recovery_time_s"], "{:.2f}"),
-                      FormatCell(m["rms_pos_error_m"]), FormatCell(m["max_pos_error_m"]),
-                      FormatCell(m["max_abs_a_rad"]), FormatCell(m["max_abs_b_rad"]), m["T_M_min_N"].get<double>(),
+    const bool feasible = e["reference_feasibility"]["feasible"].get<bool>();
+    md += fmt::format("| {} |{} {:.2f} .. {:.2f} | {:.2f} .. {:.2f} | {} | {} | {:.2f} | {} |\n",
+                      e["name"].get<std::string>(), ColumnCells(e), m["T_M_min_N"].get<double>(),
                       m["T_M_max_N"].get<double>(), m["T_T_min_N"].get<double>(), m["T_T_max_N"].get<double>(),
-                      100.0 * m["saturated_fraction"].get<double>(), FormatCell(m["inputs_within_limits"]),
+                      feasible ? "yes" : "no (flown)", FormatCell(m["inputs_within_limits"]),
                       e["timing"]["controller_step_us_p50"].get<double>(), FormatCell(m["failed"]));
   }
+  md += "\nn/a: no gust in the scenario, or never recovered within it. Travel: total variation of the input per second "
+        "(servo wear); on limit: fraction of the samples on the input's limit.\n";
   return md;
 }
 
 }  // namespace
-
-std::string FormatCell(const nlohmann::json& v, const char* format) {
-  if (v.is_null()) return "n/a";
-  if (v.is_boolean()) return v.get<bool>() ? "yes" : "no";
-  return fmt::format(fmt::runtime(format), v.get<double>());
-}
 
 CompareReport RunCompareStudy(const CompareSettings& o, const RunnerOptions& runner_options,
                               const fs::path& out_dir) {
@@ -55,7 +49,9 @@ CompareReport RunCompareStudy(const CompareSettings& o, const RunnerOptions& run
     std::string name = fs::path(file).stem().string();
     for (int k = 2; used.count(name); ++k) name = fs::path(file).stem().string() + "_" + std::to_string(k);
     used.insert(name);
-    report.entries.push_back(CompareEntry{name, file, {}});
+    // The reference against this controller's limits, before anything is flown.
+    report.entries.push_back(
+        CompareEntry{name, file, CheckScenarioFeasibility(scenarios.back(), o.allow_infeasible), {}});
   }
   if (scenarios.empty()) throw io::ConfigError("--controllers: give at least one controller file");
   report.scenario_name = scenarios.front().name;
@@ -66,7 +62,11 @@ CompareReport RunCompareStudy(const CompareSettings& o, const RunnerOptions& run
   RunnerOptions runner = runner_options;
   runner.keep_results = true;  // a comparison keeps every flight whole (few flights)
   RunFlights([&](std::size_t i) { return Flight{scenarios[i], scenarios[i].vehicle}; }, todo, runner,
-             [&](FlightOutcome&& outcome) { report.entries[outcome.record.index].outcome = std::move(outcome); });
+             [&](FlightOutcome&& outcome) {
+               CompareEntry& entry = report.entries[outcome.record.index];
+               entry.outcome = std::move(outcome);
+               entry.outcome.summary["reference_feasibility"] = FeasibilityToJson(entry.feasibility);
+             });
 
   nlohmann::json entries = nlohmann::json::array();
   for (std::size_t i = 0; i < scenarios.size(); ++i) {
@@ -76,6 +76,7 @@ CompareReport RunCompareStudy(const CompareSettings& o, const RunnerOptions& run
                        {"controller", scenarios[i].resolved["controller"]},
                        {"metrics", r.summary["metrics"]},
                        {"timing", r.summary["timing"]},
+                       {"reference_feasibility", r.summary["reference_feasibility"]},
                        {"failure_reason", r.record.failure_reason}});
     report.any_failed = report.any_failed || r.record.metrics.failed;
   }

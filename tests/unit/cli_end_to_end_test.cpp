@@ -16,6 +16,7 @@
 #include <string>
 #include <vector>
 
+#include "helitrack/study/metric_table.hpp"
 #include "test_util.hpp"
 
 namespace helitrack {
@@ -124,7 +125,33 @@ TEST(CompareCli, ExitsZeroWhenEveryFlightCompletesAndWritesEachRunAsRunWould) {
     EXPECT_TRUE(fs::exists(out / name / "summary.json")) << name;
     EXPECT_TRUE(fs::exists(out / name / "timeseries.csv")) << name;
     EXPECT_FALSE(ReadJson(out / name / "summary.json")["metrics"]["failed"].get<bool>()) << name;
+    // The reference checked against each controller's limits, as `run` and `suite` record it.
+    EXPECT_TRUE(ReadJson(out / name / "summary.json")["reference_feasibility"]["feasible"].get<bool>()) << name;
   }
+  for (const auto& entry : cmp["controllers"]) {
+    EXPECT_TRUE(entry["reference_feasibility"]["feasible"].get<bool>()) << entry["name"];
+    EXPECT_TRUE(entry["metrics"]["input_cost"]["a"].contains("travel_rad_per_s")) << entry["name"];
+  }
+  // The table: the suite's columns (one list, study::MetricColumns), then the comparison's own; every row as wide
+  // as the header.
+  const std::string md = test::ReadFile(out / "comparison.md");
+  std::istringstream lines(md);
+  std::string line, header;
+  std::vector<std::string> rows;
+  while (std::getline(lines, line)) {
+    if (line.rfind("| controller |", 0) == 0) header = line;
+    if (line.rfind("| mpc_backstepping_paper |", 0) == 0 || line.rfind("| cascaded_pid |", 0) == 0) rows.push_back(line);
+  }
+  ASSERT_FALSE(header.empty()) << md;
+  for (const study::MetricColumn& c : study::MetricColumns())
+    EXPECT_NE(header.find(std::string("| ") + c.header + " |"), std::string::npos) << c.header;
+  for (const char* h : {"a travel [rad/s]", "b on limit [%]", "T_M rms from trim [N]", "reference feasible"})
+    EXPECT_NE(header.find(h), std::string::npos) << h;
+  ASSERT_EQ(rows.size(), 2u) << md;
+  const auto cells = [](const std::string& row) { return std::count(row.begin(), row.end(), '|'); };
+  for (const std::string& row : rows) EXPECT_EQ(cells(row), cells(header)) << row;
+  EXPECT_NE(r.output.find("reference feasible"), std::string::npos) << r.output;
+  EXPECT_NE(r.output.find("a/b travel"), std::string::npos) << r.output;
 }
 
 TEST(CompareCli, ExitsOneWhenAFlightFailsAndStillWritesEveryRun) {
@@ -149,6 +176,13 @@ TEST(CompareCli, ExitsOneWhenAFlightFailsAndStillWritesEveryRun) {
   EXPECT_TRUE(cmp["controllers"][1]["metrics"]["failed"].get<bool>());
   EXPECT_NE(cmp["controllers"][1]["failure_reason"].get<std::string>().find("diverged"), std::string::npos);
   EXPECT_TRUE(fs::exists(out / "weak_thrust" / "summary.json"));
+  // Flown past its own limits (--allow-infeasible), and marked so: in the entry, its summary.json and the table.
+  EXPECT_TRUE(cmp["controllers"][0]["reference_feasibility"]["feasible"].get<bool>());
+  EXPECT_TRUE(cmp["controllers"][1]["reference_feasibility"]["flown_infeasible"].get<bool>());
+  EXPECT_EQ(cmp["controllers"][1]["reference_feasibility"]["violation"]["limit"], "thrust_max_n");
+  EXPECT_TRUE(ReadJson(out / "weak_thrust" / "summary.json")["reference_feasibility"]["flown_infeasible"].get<bool>());
+  EXPECT_NE(test::ReadFile(out / "comparison.md").find("| no (flown) |"), std::string::npos);
+  EXPECT_NE(r.output.find("INFEASIBLE (flown)"), std::string::npos) << r.output;
 }
 
 TEST(CompareCli, BadInputExitsTwoAndWritesNothing) {

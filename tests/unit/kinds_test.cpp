@@ -125,29 +125,33 @@ TEST_P(ControllerKind, ResetReturnsToTheFirstStepState) {
   EXPECT_TRUE(outputs_moved) << "the test sequence must exercise the controller's state";
 }
 
-// A section of one kind with a key only another kind has is an unknown setting, not silently ignored.
-TEST_P(ControllerKind, RejectsTheKeysOfEveryOtherKind) {
-  const HelicopterParameters vehicle = Vehicle();
+// A section of kind `type` with a key only another kind has: an unknown setting, not silently ignored.
+template <class Table, class Context>
+void ExpectKeysOfOtherKindsRejected(const Table& table, const std::string& type, const Context& context) {
   nlohmann::json own;
-  ReadDefaults(io::ControllerKinds(), GetParam(), vehicle, &own);
-  for (const auto& other : io::ControllerKinds().rows()) {
-    if (other.name == GetParam()) continue;
+  ReadDefaults(table, type, context, &own);
+  for (const auto& other : table.rows()) {
+    if (other.name == type) continue;
     nlohmann::json theirs;
-    ReadDefaults(io::ControllerKinds(), other.name, vehicle, &theirs);
+    ReadDefaults(table, other.name, context, &theirs);
     for (const auto& [key, value] : theirs.items()) {
       if (own.contains(key)) continue;
       YAML::Node section(YAML::NodeType::Map);
-      section["type"] = GetParam();
+      section["type"] = type;
       section[key] = YAML::Load(value.dump());
-      io::ConfigReader reader(section, "controller", nullptr);
+      io::ConfigReader reader(section, table.section(), nullptr);
       try {
-        io::ControllerKinds().Read(reader, vehicle);
-        ADD_FAILURE() << GetParam() << " accepted " << other.name << "'s key " << key;
+        table.Read(reader, context);
+        ADD_FAILURE() << type << " accepted " << other.name << "'s key " << key;
       } catch (const io::ConfigError& e) {
-        EXPECT_EQ(std::string(e.what()), "unknown setting 'controller." + key + "'");
+        EXPECT_EQ(std::string(e.what()), "unknown setting '" + table.section() + "." + key + "'");
       }
     }
   }
+}
+
+TEST_P(ControllerKind, RejectsTheKeysOfEveryOtherKind) {
+  ExpectKeysOfOtherKindsRejected(io::ControllerKinds(), GetParam(), Vehicle());
 }
 
 std::vector<std::string> RowNames(const auto& table) {
@@ -250,26 +254,7 @@ TEST_P(EstimatorKind, BuildsFromDefaultsAndHoldsAHoverOnRtkSensors) {
 }
 
 TEST_P(EstimatorKind, RejectsTheKeysOfEveryOtherKind) {
-  nlohmann::json own;
-  ReadDefaults(io::EstimatorKinds(), GetParam(), RtkContext(), &own);
-  for (const auto& other : io::EstimatorKinds().rows()) {
-    if (other.name == GetParam()) continue;
-    nlohmann::json theirs;
-    ReadDefaults(io::EstimatorKinds(), other.name, RtkContext(), &theirs);
-    for (const auto& [key, value] : theirs.items()) {
-      if (own.contains(key)) continue;
-      YAML::Node section(YAML::NodeType::Map);
-      section["type"] = GetParam();
-      section[key] = YAML::Load(value.dump());
-      io::ConfigReader reader(section, "estimator", nullptr);
-      try {
-        io::EstimatorKinds().Read(reader, RtkContext());
-        ADD_FAILURE() << GetParam() << " accepted " << other.name << "'s key " << key;
-      } catch (const io::ConfigError& e) {
-        EXPECT_EQ(std::string(e.what()), "unknown setting 'estimator." + key + "'");
-      }
-    }
-  }
+  ExpectKeysOfOtherKindsRejected(io::EstimatorKinds(), GetParam(), RtkContext());
 }
 
 INSTANTIATE_TEST_SUITE_P(EveryRow, EstimatorKind, ::testing::ValuesIn(RowNames(io::EstimatorKinds())),

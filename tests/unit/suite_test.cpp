@@ -12,6 +12,7 @@
 #include "helitrack/io/scenario_io.hpp"
 #include "helitrack/model/trim.hpp"
 #include "helitrack/sim/metrics.hpp"
+#include "helitrack/study/metric_table.hpp"
 #include "test_util.hpp"
 
 namespace helitrack {
@@ -121,6 +122,11 @@ TEST(SuiteCli, SmallSuiteWritesOneRowPerFlightAndTheSummary) {
   EXPECT_NE(md.find("| **median** | mpc_backstepping_paper |"), std::string::npos) << md;
   EXPECT_NE(md.find("| **worst** | cascaded_pid |"), std::string::npos) << md;
   EXPECT_NE(md.find("n/a"), std::string::npos) << md;
+  for (const study::MetricColumn& c : study::MetricColumns())  // the comparison's columns too (one list)
+    EXPECT_NE(md.find(std::string("| ") + c.header + " |"), std::string::npos) << c.header;
+  EXPECT_TRUE(suite["flights"][0]["reference_feasibility"]["feasible"].get<bool>());
+  EXPECT_TRUE(suite["flights"][0]["timing"].contains("controller_step_us_p50"));
+  EXPECT_FALSE(suite["flights"][0].contains("flight"));
 }
 
 TEST(SuiteCli, BadInputExitsTwoAndWritesNothing) {

@@ -1,10 +1,14 @@
-// Every controller holds position while the yaw reference steps by 90, 179 and 181 degrees (both directions, from a
-// heading next to +-pi so that the steps cross it) or sweeps continuously at 1 rad/s, on both force models (eq 10
-// and eq 9), with every input inside its limits.
+// Every shipped controller file (every config/controllers/*.yaml: a new file is flown without a line here) holds
+// position while the yaw reference steps by 90, 179 and 181 degrees (both directions, from a heading next to +-pi so
+// that the steps cross it) or sweeps continuously at 1 rad/s, on both force models (eq 10 and eq 9), with every
+// input inside its limits. Flights of 6 s (steps) and 8 s (pirouette).
 #include <gtest/gtest.h>
 
 #include <algorithm>
 #include <cmath>
+#include <cstdio>
+#include <filesystem>
+#include <map>
 #include <string>
 #include <vector>
 
@@ -91,75 +95,111 @@ double MaxDeviation(const Flight& a, const Flight& b) {
 // Bounds: measured (printed by the tests) and rounded up. On force model (10) yaw does not enter the translational
 // dynamics at all, so a yaw step moves no controller (bound 1e-3 m); on eq (9) the tail-rotor side force turns with
 // the nose, and a controller without integral action (the paper's) carries its steady offset round with it.
-struct ControllerCase {
-  const char* file;
-  double step_full_m;       // max deviation caused by a yaw step, full plant
-  double pirouette_m;       // max position error in the pirouette (after the 2 s start transient)
+struct Bounds {
+  double step_full_m;        // max deviation caused by a yaw step, full plant
+  double pirouette_m;        // max position error in the pirouette (after the 2 s start transient)
   double pirouette_yaw_rad;  // |yaw error| at the end of the pirouette (a ramp: a lag without feed-forward)
 };
 
-// Both controller types: the paper's and the tuned MPC + backstepping (the robust and constrained files differ from
-// these in outer-loop weights and limits only, not in yaw handling), and the cascaded PID.
-const std::vector<ControllerCase> kControllers = {
+// What every controller file must fly within: the paper's controller's figures, the loosest of the shipped files. A
+// new file is held to these until its own are measured and stated below.
+constexpr Bounds kEveryController = {1.0, 0.35, 0.25};
+
+// The shipped files' own figures (measured; the test prints them).
+const std::map<std::string, Bounds> kMeasured = {
     // measured: 0.876 m; 0.083 (paper) / 0.275 (full) m; 0.200 rad (the ramp lag of the backstepping without the
     // eta_d_dot feed-forward, docs/inner-loop.md). The deviation is twice its steady offset (0.46 m) turned round.
-    {"mpc_backstepping_paper.yaml", 1.0, 0.35, 0.25},
+    {"mpc_backstepping_paper", {1.0, 0.35, 0.25}},
     // measured: 0.139 m; 0.017 / 0.085 m; 0.0000 rad
-    {"mpc_backstepping_tuned.yaml", 0.18, 0.11, 0.01},
+    {"mpc_backstepping_tuned", {0.18, 0.11, 0.01}},
     // measured: 0.212 m; 0.031 / 0.151 m; 0.0005 rad
-    {"cascaded_pid.yaml", 0.26, 0.19, 0.01},
+    {"cascaded_pid", {0.26, 0.19, 0.01}},
+    // the paper's with the input constraints in the MPC: measured 0.470 m; 0.049 / 0.189 m; 0.200 rad (the paper's
+    // inner loop: the same ramp lag)
+    {"mpc_backstepping_constrained", {0.55, 0.23, 0.25}},
+    // measured: 0.137 m; 0.018 / 0.078 m; 0.0000 rad
+    {"mpc_backstepping_robust", {0.18, 0.11, 0.01}},
 };
 
-TEST(YawHandling, EveryControllerHoldsPositionThroughYawStepsAcrossPi) {
-  for (const ControllerCase& c : kControllers) {
-    for (const char* fidelity : {"paper", "full"}) {
-      const io::Scenario sc = HoverScenario(c.file, fidelity, 6.0);
-      const Flight hold = Fly(sc, YawStep(kInitialYawRad, kInitialYawRad));
-      const double bound = std::string(fidelity) == "paper" ? 1e-3 : c.step_full_m;
-      double worst = 0.0;
-      for (const double step_deg : {90.0, -90.0, 179.0, -179.0, 181.0, -181.0}) {
-        // The target as a user writes it, in (-pi, pi]: 170 + 181 = -9 degrees. The controller must turn the short
-        // way (-179 degrees), never the 181 or 270 degrees an unwrapped yaw error asks for.
-        const YawStep step(kInitialYawRad, WrapAngle(kInitialYawRad + step_deg * kDegree));
-        const Flight f = Fly(sc, step);
-        ASSERT_FALSE(f.failed) << c.file << " " << fidelity << " step " << step_deg;
-        EXPECT_TRUE(f.inputs_within_limits) << c.file << " " << fidelity << " step " << step_deg;
-        const double deviation = MaxDeviation(f, hold);
-        EXPECT_LT(deviation, bound) << c.file << " " << fidelity << " step " << step_deg;
-        EXPECT_LT(std::abs(f.final_yaw_error_rad), 0.02) << c.file << " " << fidelity << " step " << step_deg;
-        EXPECT_LT(f.max_yaw_excursion_rad, std::abs(WrapAngle(step_deg * kDegree)) + kYawOvershootRad)
-            << c.file << " " << fidelity << " step " << step_deg << ": turned the long way";
-        worst = std::max(worst, deviation);
-      }
-      std::printf("[ measured ] %s %s: yaw steps move the vehicle by at most %.4f m (hold flight: max error %.4f m)\n",
-                  c.file, fidelity, worst, hold.max_position_error_m);
+std::vector<std::string> ControllerFiles() {
+  std::vector<std::string> names;
+  for (const auto& entry : std::filesystem::directory_iterator(test::SourcePath("config/controllers")))
+    if (entry.is_regular_file() && entry.path().extension() == ".yaml") names.push_back(entry.path().stem().string());
+  std::sort(names.begin(), names.end());
+  return names;
+}
+
+Bounds BoundsOf(const std::string& name) {
+  const auto found = kMeasured.find(name);
+  return found == kMeasured.end() ? kEveryController : found->second;
+}
+
+class YawHandling : public ::testing::TestWithParam<std::string> {};
+
+TEST_P(YawHandling, HoldsPositionThroughYawStepsAcrossPi) {
+  const std::string file = GetParam() + ".yaml";
+  const Bounds bounds = BoundsOf(GetParam());
+  for (const char* fidelity : {"paper", "full"}) {
+    const io::Scenario sc = HoverScenario(file, fidelity, 6.0);
+    const Flight hold = Fly(sc, YawStep(kInitialYawRad, kInitialYawRad));
+    ASSERT_FALSE(hold.failed) << file << " " << fidelity << " hold";
+    const double bound = std::string(fidelity) == "paper" ? 1e-3 : bounds.step_full_m;
+    double worst = 0.0;
+    for (const double step_deg : {90.0, -90.0, 179.0, -179.0, 181.0, -181.0}) {
+      // The target as a user writes it, in (-pi, pi]: 170 + 181 = -9 degrees. The controller must turn the short
+      // way (-179 degrees), never the 181 or 270 degrees an unwrapped yaw error asks for.
+      const YawStep step(kInitialYawRad, WrapAngle(kInitialYawRad + step_deg * kDegree));
+      const Flight f = Fly(sc, step);
+      ASSERT_FALSE(f.failed) << file << " " << fidelity << " step " << step_deg;
+      EXPECT_TRUE(f.inputs_within_limits) << file << " " << fidelity << " step " << step_deg;
+      const double deviation = MaxDeviation(f, hold);
+      EXPECT_LT(deviation, bound) << file << " " << fidelity << " step " << step_deg;
+      EXPECT_LT(std::abs(f.final_yaw_error_rad), 0.02) << file << " " << fidelity << " step " << step_deg;
+      EXPECT_LT(f.max_yaw_excursion_rad, std::abs(WrapAngle(step_deg * kDegree)) + kYawOvershootRad)
+          << file << " " << fidelity << " step " << step_deg << ": turned the long way";
+      worst = std::max(worst, deviation);
     }
+    std::printf("[ measured ] %s %s: yaw steps move the vehicle by at most %.4f m (bound %.4g m; hold flight: max "
+                "error %.4f m)\n",
+                file.c_str(), fidelity, worst, bound, hold.max_position_error_m);
   }
 }
 
-TEST(YawHandling, EveryControllerFliesAPirouetteAtOneRadianPerSecond) {
-  for (const ControllerCase& c : kControllers) {
-    for (const char* fidelity : {"paper", "full"}) {
-      const io::Scenario sc = HoverScenario(c.file, fidelity, 8.0);
-      double worst = 0.0, worst_yaw = 0.0;
-      for (const double rate : {1.0, -1.0}) {
-        PirouetteSettings p;
-        p.start_ned_m = kHoverPoint;
-        p.velocity_ned_mps = Vec3(0.5, 0.0, 0.0);
-        p.initial_yaw_rad = kInitialYawRad;
-        p.yaw_rate_radps = rate;
-        const Flight f = Fly(sc, PirouetteTrajectory(p));
-        ASSERT_FALSE(f.failed) << c.file << " " << fidelity << " rate " << rate;
-        EXPECT_TRUE(f.inputs_within_limits) << c.file << " " << fidelity << " rate " << rate;
-        EXPECT_LT(f.max_error_after_start_m, c.pirouette_m) << c.file << " " << fidelity << " rate " << rate;
-        EXPECT_LT(std::abs(f.final_yaw_error_rad), c.pirouette_yaw_rad) << c.file << " " << fidelity << " rate " << rate;
-        worst = std::max(worst, f.max_error_after_start_m);
-        worst_yaw = std::max(worst_yaw, std::abs(f.final_yaw_error_rad));
-      }
-      std::printf("[ measured ] %s %s: pirouette max position error after 2 s %.4f m, final yaw error %.4f rad\n",
-                  c.file, fidelity, worst, worst_yaw);
+TEST_P(YawHandling, FliesAPirouetteAtOneRadianPerSecond) {
+  const std::string file = GetParam() + ".yaml";
+  const Bounds bounds = BoundsOf(GetParam());
+  for (const char* fidelity : {"paper", "full"}) {
+    const io::Scenario sc = HoverScenario(file, fidelity, 8.0);
+    double worst = 0.0, worst_yaw = 0.0;
+    for (const double rate : {1.0, -1.0}) {
+      PirouetteSettings p;
+      p.start_ned_m = kHoverPoint;
+      p.velocity_ned_mps = Vec3(0.5, 0.0, 0.0);
+      p.initial_yaw_rad = kInitialYawRad;
+      p.yaw_rate_radps = rate;
+      const Flight f = Fly(sc, PirouetteTrajectory(p));
+      ASSERT_FALSE(f.failed) << file << " " << fidelity << " rate " << rate;
+      EXPECT_TRUE(f.inputs_within_limits) << file << " " << fidelity << " rate " << rate;
+      EXPECT_LT(f.max_error_after_start_m, bounds.pirouette_m) << file << " " << fidelity << " rate " << rate;
+      EXPECT_LT(std::abs(f.final_yaw_error_rad), bounds.pirouette_yaw_rad) << file << " " << fidelity << " rate " << rate;
+      worst = std::max(worst, f.max_error_after_start_m);
+      worst_yaw = std::max(worst_yaw, std::abs(f.final_yaw_error_rad));
     }
+    std::printf("[ measured ] %s %s: pirouette max position error after 2 s %.4f m (bound %.4g m), final yaw error "
+                "%.4f rad (bound %.4g rad)\n",
+                file.c_str(), fidelity, worst, bounds.pirouette_m, worst_yaw, bounds.pirouette_yaw_rad);
   }
+}
+
+INSTANTIATE_TEST_SUITE_P(EveryControllerFile, YawHandling, ::testing::ValuesIn(ControllerFiles()),
+                         [](const auto& info) { return info.param; });
+
+// The folder is the list: the files the issue names are among those flown.
+TEST(YawHandlingFiles, EveryShippedControllerIsFlown) {
+  const std::vector<std::string> files = ControllerFiles();
+  EXPECT_GE(files.size(), 5u);
+  for (const auto& [name, bounds] : kMeasured)
+    EXPECT_NE(std::find(files.begin(), files.end(), name), files.end()) << name << " has figures but no file";
 }
 
 }  // namespace

@@ -6,6 +6,8 @@
 #include <string>
 #include <vector>
 
+#include "helitrack/control/trajectories/feasibility.hpp"
+#include "helitrack/study/metric_table.hpp"
 #include "helitrack/study/runner.hpp"
 
 namespace helitrack::study {
@@ -14,11 +16,13 @@ struct CompareSettings {
   std::string scenario_file;
   std::vector<std::string> controller_files;
   std::vector<std::string> overrides;  ///< "KEY=VALUE", applied to every flight
+  bool allow_infeasible = false;       ///< fly a reference outside a controller's limits (marked), not refuse it
 };
 
 struct CompareEntry {
   std::string name;  ///< the file's stem, _2, _3 ... when repeated
   std::string file;
+  FeasibilityReport feasibility;  ///< the reference against this controller's limits (study/feasibility.hpp)
   FlightOutcome outcome;
 };
 
@@ -32,12 +36,11 @@ struct CompareReport {
   bool any_failed = false;
 };
 
-/// A metric as the comparison table shows it: "n/a" for none, yes/no for a flag, else `format` (fmt syntax).
-std::string FormatCell(const nlohmann::json& value, const char* format = "{:.4f}");
-
-/// Resolves every scenario (throws io::ConfigError before anything is flown), flies them on the runner and writes
-/// out_dir (empty: results/compare_<scenario name>) whole or not at all: <controller>/timeseries.csv and
-/// summary.json, comparison.json, comparison.md.
+/// Resolves every scenario and checks its reference against the controller's limits (throws io::ConfigError before
+/// anything is flown), flies them on the runner and writes out_dir (empty: results/compare_<scenario name>) whole or
+/// not at all: <controller>/timeseries.csv and summary.json, comparison.json, comparison.md. Each controller's
+/// entry and summary.json carry its reference_feasibility; the table has the columns of MetricColumns() (the
+/// suite's: tracking error and the input cost), then the thrust ranges, the feasibility and the step time.
 CompareReport RunCompareStudy(const CompareSettings& settings, const RunnerOptions& runner,
                               const std::filesystem::path& out_dir);
 

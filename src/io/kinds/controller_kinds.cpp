@@ -136,6 +136,19 @@ struct SamplePeriodKeyOf {
   std::string operator()(const MpcBacksteppingSettings&) const { return "inner.sample_time_s"; }
   std::string operator()(const CascadedPidSettings&) const { return "sample_time_s"; }
 };
+// The limits each kind commands the thrust vector within, and where they are keys.
+struct ReferenceLimitsOf {
+  FeasibilityLimits operator()(const MpcBacksteppingSettings& s) const {
+    return {s.outer.thrust_min_n, s.outer.thrust_max_n, s.outer.tilt_max_rad};
+  }
+  FeasibilityLimits operator()(const CascadedPidSettings& s) const {
+    return {s.thrust_min_n, s.thrust_max_n, s.tilt_max_rad};
+  }
+};
+struct ReferenceLimitsKeyPrefixOf {
+  std::string operator()(const MpcBacksteppingSettings&) const { return "controller.outer."; }
+  std::string operator()(const CascadedPidSettings&) const { return "controller."; }
+};
 
 }  // namespace
 
@@ -152,5 +165,11 @@ const ControllerKindTable& ControllerKinds() {
 double ControllerConfig::SamplePeriod() const { return std::visit(SamplePeriodOf{}, settings); }
 
 std::string ControllerConfig::SamplePeriodKey() const { return std::visit(SamplePeriodKeyOf{}, settings); }
+
+FeasibilityLimits ControllerConfig::ReferenceLimits() const { return std::visit(ReferenceLimitsOf{}, settings); }
+
+std::string ControllerConfig::ReferenceLimitsKeyPrefix() const {
+  return std::visit(ReferenceLimitsKeyPrefixOf{}, settings);
+}
 
 }  // namespace helitrack::io

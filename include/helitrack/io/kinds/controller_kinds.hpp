@@ -8,6 +8,7 @@
 #include "helitrack/control/cascaded_pid.hpp"
 #include "helitrack/control/controller.hpp"
 #include "helitrack/control/mpc_backstepping_controller.hpp"
+#include "helitrack/control/trajectories/feasibility.hpp"
 #include "helitrack/io/kind_table.hpp"
 #include "helitrack/model/parameters.hpp"
 
@@ -28,6 +29,11 @@ struct ControllerConfig : KindSelection<ControllerSettings, &ControllerKinds> {
   double SamplePeriod() const;
   /// The key of that period in the controller section ("inner.sample_time_s").
   std::string SamplePeriodKey() const;
+  /// The thrust and tilt limits the kind commands within, against which a reference is checked before flight
+  /// (trajectories/feasibility.hpp).
+  FeasibilityLimits ReferenceLimits() const;
+  /// The section those limits are keys of, as messages name them ("controller.outer.").
+  std::string ReferenceLimitsKeyPrefix() const;
 };
 
 }  // namespace helitrack::io
