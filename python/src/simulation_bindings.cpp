@@ -7,6 +7,7 @@
 #include <memory>
 #include <string>
 #include <utility>
+#include <variant>
 #include <vector>
 
 #include "common.hpp"
@@ -323,9 +324,14 @@ void BindSimulation(py::module_& m) {
       .def("__copy__", [](const ScenarioHandle& h) { return h; })
       .def("__deepcopy__", [](const ScenarioHandle& h, py::dict) { return h; })
       .def(
-          "estimator_settings", [](const ScenarioHandle& h) { return h.scenario().simulation.sensing.ekf; },
+          "estimator_settings",
+          [](const ScenarioHandle& h) -> py::object {
+            const auto* ekf = std::get_if<ErrorStateEkfSettings>(&h.scenario().estimator.settings);
+            return ekf != nullptr ? py::cast(*ekf) : py::none();
+          },
           "The error-state EKF's settings this scenario flies with (its sensors' datasheet numbers and its\n"
-          "estimator: section), for an ErrorStateEkf of your own.")
+          "estimator: section), for an ErrorStateEkf of your own; None when its estimator is another kind\n"
+          "(estimator.type perfect).")
       .def(
           "to_dict", [](const ScenarioHandle& h) { return JsonToPython(h.scenario().resolved); },
           "Every setting used, as resolved (defaults included): the 'scenario' object of summary.json.")

@@ -71,3 +71,5 @@ def test_a_scenarios_filter_knows_its_sensors():
     assert np.all(standard.gnss_position_sigma_m > 10.0 * rtk.gnss_position_sigma_m)
     ekf = helitrack.ErrorStateEkf(rtk)
     assert ekf.output().status == helitrack.EstimatorStatus.aligning
+    # The paper's scenario flies the perfect estimator: no filter settings.
+    assert helitrack.load_scenario(str(CONFIG_DIR / "paper_helix.yaml")).estimator_settings() is None
