@@ -16,6 +16,7 @@
 #include <iterator>
 #include <random>
 #include <thread>
+#include <utility>
 
 #ifndef HELITRACK_VERSION
 #define HELITRACK_VERSION "unknown"
@@ -442,17 +443,32 @@ StagedResultDirectory::~StagedResultDirectory() {
 }
 
 void StagedResultDirectory::Commit() {
+  Publish("complete");
+  lock_.reset();
+}
+
+std::unique_ptr<OutputLock> StagedResultDirectory::CommitAndKeepLock(const std::string& state) {
+  Publish(state);
+  return std::move(lock_);
+}
+
+void StagedResultDirectory::Publish(const std::string& state) {
   if (committed_) throw std::logic_error("StagedResultDirectory::Commit called twice");
-  WriteResultMarker(staging_, ResultMarker{kind_, "complete", ""});
+  WriteResultMarker(staging_, ResultMarker{kind_, state, ""});
   TestPause();
   SyncTree(staging_);
   TestPause();
   const fs::path parent = ParentOf(target_);
   std::error_code ec;
+  // The old folder is removed whole only when it is a helitrack result; an empty folder only while it is empty.
+  bool old_is_result = false, replaced = false;
   if (fs::exists(fs::symlink_status(target_, ec))) {
     // Only helitrack writers respect the lock: whatever else may have appeared there meanwhile is checked again.
-    if (!ReadResultMarker(target_) && !(fs::is_directory(fs::symlink_status(target_, ec)) && IsEmptyDirectory(target_)))
+    old_is_result = ReadResultMarker(target_).has_value();
+    if (!old_is_result && !(fs::is_directory(fs::symlink_status(target_, ec)) && IsEmptyDirectory(target_)))
       throw OutputError("output folder '" + target_.string() + "' was changed by another program; not replaced");
+    TestPause();
+    replaced = true;
     if (::renameat2(AT_FDCWD, staging_.c_str(), AT_FDCWD, target_.c_str(), RENAME_EXCHANGE) != 0) {
       if (errno != EINVAL && errno != ENOSYS)
         throw std::runtime_error("cannot replace '" + target_.string() + "': " + ErrnoText());
@@ -475,11 +491,23 @@ void StagedResultDirectory::Commit() {
     if (::rename(staging_.c_str(), target_.c_str()) != 0)
       throw std::runtime_error("cannot move the results into '" + target_.string() + "': " + ErrnoText());
   }
+  if (replaced && !old_is_result && ::rmdir(staging_.c_str()) != 0 && errno != ENOENT) {
+    // The empty folder was given something between the check and the exchange (another program, which does not
+    // take the lock): it is put back as it is, and the new result, now at the staging name, is dropped.
+    const int saved = errno;
+    if (::renameat2(AT_FDCWD, staging_.c_str(), AT_FDCWD, target_.c_str(), RENAME_EXCHANGE) != 0) {
+      const fs::path kept = staging_;
+      staging_.clear();  // it holds the other program's files: not removed
+      throw std::runtime_error("output folder '" + target_.string() + "' was changed by another program while it " +
+                               "was replaced (" + std::strerror(saved) + "); its contents are in '" + kept.string() +
+                               "'");
+    }
+    throw OutputError("output folder '" + target_.string() + "' was changed by another program; not replaced");
+  }
   committed_ = true;  // from here on staging_ holds the old result (or nothing)
   SyncPath(parent, true);
   TestPause();
   fs::remove_all(staging_, ec);
-  lock_.reset();
 }
 
 void WriteRunFiles(const fs::path& directory, const SimulationResult& result, const nlohmann::json& summary) {

@@ -3,8 +3,11 @@
 #include <fcntl.h>
 #include <unistd.h>
 
+#include <fmt/format.h>
+
 #include <cerrno>
 #include <chrono>
+#include <cstdint>
 #include <cstring>
 #include <fstream>
 #include <sstream>
@@ -15,9 +18,10 @@ namespace {
 
 namespace fs = std::filesystem;
 
-constexpr const char* kMarkerFile = ".helitrack-result";
+constexpr const char* kMarkerFile = io::kResultMarkerFile;
 constexpr const char* kIdentityFile = "study.json";
 constexpr const char* kJournalFile = "flights.jsonl";
+constexpr const char* kHashKey = "config_hash";
 
 double NowS() {
   return std::chrono::duration<double>(std::chrono::steady_clock::now().time_since_epoch()).count();
@@ -31,33 +35,15 @@ std::string ReadWhole(const fs::path& file) {
   return text.str();
 }
 
-void WriteAtomically(const fs::path& file, const std::string& text) {
-  const fs::path temporary = fs::path(file).concat(".tmp");
-  {
-    std::ofstream out(temporary, std::ios::binary | std::ios::trunc);
-    out << text;
-    out.close();
-    if (!out) throw std::runtime_error("cannot write '" + temporary.string() + "'");
-  }
+// Why `directory` is not a study folder of `kind` that Resume may reopen, or nothing when it is one.
+std::optional<std::string> NotAStudyFolder(const fs::path& directory, const std::string& kind) {
   std::error_code ec;
-  fs::rename(temporary, file, ec);
-  if (ec) throw std::runtime_error("cannot write '" + file.string() + "': " + ec.message());
-}
-
-void WriteMarker(const fs::path& directory, const std::string& kind, const std::string& state) {
-  const nlohmann::json marker = {{"tool", "helitrack"}, {"kind", kind}, {"version", StudyVersion()}, {"state", state}};
-  WriteAtomically(directory / kMarkerFile, marker.dump(2) + "\n");
-}
-
-bool HasMarker(const fs::path& directory) {
-  std::error_code ec;
-  if (!fs::is_regular_file(directory / kMarkerFile, ec)) return false;
-  try {
-    const nlohmann::json j = nlohmann::json::parse(ReadWhole(directory / kMarkerFile));
-    return j.is_object() && j.value("tool", "") == "helitrack";
-  } catch (const std::exception&) {
-    return false;
-  }
+  const std::string missing = std::string("not a study folder (no ") + kMarkerFile + " and " + kIdentityFile + ")";
+  if (!fs::is_directory(directory, ec)) return missing;
+  const std::optional<io::ResultMarker> marker = io::ReadResultMarker(directory);
+  if (!marker || !fs::is_regular_file(directory / kIdentityFile, ec)) return missing;
+  if (marker->kind != kind) return "not a " + kind + " study folder (its marker says '" + marker->kind + "')";
+  return std::nullopt;
 }
 
 std::string Shown(const nlohmann::json& v) {
@@ -93,12 +79,22 @@ std::optional<std::string> FirstDifference(const nlohmann::json& recorded, const
   return key + ": was " + was + ", now " + now;
 }
 
-StudyJournal::StudyJournal(fs::path directory, std::string kind)
-    : directory_(std::move(directory)), kind_(std::move(kind)) {}
+std::string ConfigHash(const nlohmann::json& identity) {
+  std::uint64_t hash = 14695981039346656037ULL;  // FNV-1a, 64 bit
+  for (const char c : identity.dump()) {
+    hash ^= static_cast<unsigned char>(c);
+    hash *= 1099511628211ULL;
+  }
+  return fmt::format("{:016x}", hash);
+}
+
+StudyJournal::StudyJournal(fs::path directory, std::string kind, std::unique_ptr<io::OutputLock> lock)
+    : directory_(std::move(directory)), kind_(std::move(kind)), lock_(std::move(lock)) {}
 
 StudyJournal::StudyJournal(StudyJournal&& other) noexcept
     : directory_(std::move(other.directory_)),
       kind_(std::move(other.kind_)),
+      lock_(std::move(other.lock_)),
       fd_(std::exchange(other.fd_, -1)),
       last_sync_s_(other.last_sync_s_),
       recorded_(std::move(other.recorded_)) {}
@@ -108,6 +104,7 @@ StudyJournal& StudyJournal::operator=(StudyJournal&& other) noexcept {
     if (fd_ >= 0) ::close(fd_);
     directory_ = std::move(other.directory_);
     kind_ = std::move(other.kind_);
+    lock_ = std::move(other.lock_);
     fd_ = std::exchange(other.fd_, -1);
     last_sync_s_ = other.last_sync_s_;
     recorded_ = std::move(other.recorded_);
@@ -129,52 +126,61 @@ void StudyJournal::Open() {
   last_sync_s_ = NowS();
 }
 
-StudyJournal StudyJournal::Create(const fs::path& directory, const std::string& kind,
-                                  const nlohmann::json& identity) {
-  std::error_code ec;
-  const fs::file_status status = fs::symlink_status(directory, ec);
-  if (fs::exists(status)) {
-    if (!fs::is_directory(status)) {
-      throw StudyFolderError("--out " + directory.string() + ": exists and is not a folder");
-    }
-    if (!fs::is_empty(directory, ec) && !HasMarker(directory)) {
-      throw StudyFolderError("--out " + directory.string() + ": is a folder helitrack did not write (no " +
-                             kMarkerFile + "); choose another");
-    }
-    fs::remove_all(directory, ec);  // a helitrack result: the user asked for it to be replaced
-    if (ec) throw std::runtime_error("cannot replace '" + directory.string() + "': " + ec.message());
-  }
-  fs::create_directories(directory, ec);
-  if (ec) throw std::runtime_error("cannot create '" + directory.string() + "': " + ec.message());
-  WriteMarker(directory, kind, "in_progress");  // first: the folder is helitrack's from its creation
-  WriteAtomically(directory / kIdentityFile, identity.dump(2) + "\n");
-  StudyJournal journal(directory, kind);
+StudyJournal StudyJournal::Create(const fs::path& directory, const std::string& kind, const nlohmann::json& identity,
+                                  const std::vector<std::string>& inputs) {
+  if (!identity.is_object()) throw std::logic_error("StudyJournal::Create: the identity must be a JSON object");
+  // Checked, locked, and an old result exchanged for the new folder in one rename, as every result folder is.
+  io::StagedResultDirectory staged(directory, kind, inputs);
+  nlohmann::json recorded = identity;
+  recorded[kHashKey] = ConfigHash(identity);
+  io::WriteTextFile(staged.path() / kIdentityFile, recorded.dump(2) + "\n");
+  io::WriteTextFile(staged.path() / kJournalFile, "");
+  std::unique_ptr<io::OutputLock> lock = staged.CommitAndKeepLock("in_progress");
+  StudyJournal journal(staged.target(), kind, std::move(lock));
   journal.Open();
   return journal;
 }
 
-StudyJournal StudyJournal::Resume(const fs::path& directory, const std::string& kind,
-                                  const nlohmann::json& identity) {
+StudyJournal StudyJournal::Resume(const fs::path& directory, const std::string& kind, const nlohmann::json& identity,
+                                  const std::vector<std::string>& inputs) {
   const std::string where = "--resume " + directory.string();
-  std::error_code ec;
-  if (!fs::is_directory(directory, ec) || !HasMarker(directory) || !fs::is_regular_file(directory / kIdentityFile)) {
-    throw StudyFolderError(where + ": not a study folder (no " + kMarkerFile + " and " + kIdentityFile + ")");
-  }
+  const auto check = [&] {
+    if (const auto why = NotAStudyFolder(directory, kind)) throw StudyFolderError(where + ": " + *why);
+    io::CheckOutputDirectory(directory, inputs);  // a symbolic link, a folder holding an input, '.', home ...
+  };
+  check();
+  auto lock = std::make_unique<io::OutputLock>(directory);  // a study still writing it: refused, not joined
+  check();  // again under the lock: what another run left there is checked too
   nlohmann::json recorded;
   try {
     recorded = nlohmann::json::parse(ReadWhole(directory / kIdentityFile));
   } catch (const nlohmann::json::exception& e) {
     throw StudyFolderError(where + ": " + kIdentityFile + " is not JSON (" + e.what() + ")");
   }
-  if (recorded.value("version", "") != identity.value("version", "")) {
-    throw StudyFolderError(where + ": written by helitrack " + Shown(recorded.value("version", nlohmann::json())) +
-                           ", this is " + StudyVersion() + "; start the study again");
+  if (!recorded.is_object()) throw StudyFolderError(where + ": " + kIdentityFile + " is not a JSON object");
+  const auto version = [](const nlohmann::json& j) { return j.contains("version") ? j["version"] : nlohmann::json(); };
+  if (version(recorded) != version(identity)) {
+    throw StudyFolderError(where + ": written by helitrack " + Shown(version(recorded)) + ", this is " +
+                           StudyVersion() + "; start the study again");
   }
-  if (const auto difference = FirstDifference(recorded, identity)) {
-    throw StudyFolderError(where + ": the study there has other settings (" + *difference + ")");
+  const auto hash = recorded.find(kHashKey);
+  if (hash == recorded.end() || !hash->is_string()) {
+    throw StudyFolderError(where + ": " + kIdentityFile + " has no " + kHashKey + "; start the study again");
   }
-  StudyJournal journal(directory, kind);
+  const std::string recorded_hash = hash->get<std::string>();
+  recorded.erase(kHashKey);
+  if (ConfigHash(recorded) != recorded_hash) {
+    throw StudyFolderError(where + ": " + kIdentityFile + " was changed after the study began (its " + kHashKey +
+                           " " + recorded_hash + " is not that of its contents); start the study again");
+  }
+  if (const std::string current_hash = ConfigHash(identity); current_hash != recorded_hash) {
+    const std::optional<std::string> difference = FirstDifference(recorded, identity);
+    throw StudyFolderError(where + ": the study there has other settings (" +
+                           difference.value_or("config hash " + recorded_hash + ", now " + current_hash) + ")");
+  }
+  StudyJournal journal(io::NormalizeOutputPath(directory), kind, std::move(lock));
   const fs::path file = directory / kJournalFile;
+  std::error_code ec;
   std::string text = fs::exists(file) ? ReadWhole(file) : std::string();
   const std::size_t complete = text.rfind('\n') == std::string::npos ? 0 : text.rfind('\n') + 1;
   if (complete < text.size()) {  // the last line was cut short by the kill: drop it, the flight is flown again
@@ -191,7 +197,7 @@ StudyJournal StudyJournal::Resume(const fs::path& directory, const std::string& 
       throw StudyFolderError(where + ": " + kJournalFile + " line " + std::to_string(number) + ": " + e.what());
     }
   }
-  WriteMarker(directory, kind, "in_progress");
+  io::WriteResultMarker(directory, io::ResultMarker{kind, "in_progress", ""});
   journal.Open();
   return journal;
 }
@@ -215,12 +221,12 @@ void StudyJournal::Append(const FlightRecord& record) {
 }
 
 void StudyJournal::WriteFinal(const std::string& name, const std::string& text) const {
-  WriteAtomically(directory_ / name, text);
+  io::WriteFileAtomically(directory_ / name, text);
 }
 
 void StudyJournal::Complete() {
   if (fd_ >= 0) ::fdatasync(fd_);
-  WriteMarker(directory_, kind_, "complete");
+  io::WriteResultMarker(directory_, io::ResultMarker{kind_, "complete", ""});
 }
 
 }  // namespace helitrack::study

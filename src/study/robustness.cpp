@@ -171,6 +171,7 @@ RobustnessPlan RobustnessPlan::Prepare(const RobustnessSettings& o, int jobs) {
   // Resolve everything first: bad input is reported before anything is flown or written.
   const io::Scenario nominal = io::LoadScenario(o.scenario_file, {o.overrides, ""});
   plan.scenario_name = nominal.name;
+  plan.input_files = nominal.input_files;
   std::set<std::string> seen;
   bool random = false;
   for (const std::string& text : o.scales) {
@@ -191,6 +192,8 @@ RobustnessPlan RobustnessPlan::Prepare(const RobustnessSettings& o, int jobs) {
     names.insert(name);
     plan.controllers.push_back(StudyController{name, file, per_controller.vehicle, per_controller.resolved});
     plan.notes.insert(plan.notes.end(), per_controller.notes.begin(), per_controller.notes.end());
+    plan.input_files.insert(plan.input_files.end(), per_controller.input_files.begin(),
+                            per_controller.input_files.end());
   }
   if (o.plant_step_auto) {
     if (!(o.plant_step_tolerance_m > 0.0)) {
@@ -362,8 +365,10 @@ RobustnessRun RunRobustnessStudy(const RobustnessPlan& plan, const RobustnessRun
   RobustnessRun run;
   run.out_dir = StudyDirectory(plan, options.out_dir);
   const nlohmann::json identity = plan.Identity();
-  StudyJournal journal = options.resume ? StudyJournal::Resume(run.out_dir, "robustness", identity)
-                                        : StudyJournal::Create(run.out_dir, "robustness", identity);
+  // The folder's checks and its lock (docs/output-safety.md): held by the journal until the study is written.
+  StudyJournal journal = options.resume
+                             ? StudyJournal::Resume(run.out_dir, "robustness", identity, plan.input_files)
+                             : StudyJournal::Create(run.out_dir, "robustness", identity, plan.input_files);
   std::vector<FlightRecord> records(plan.FlightCount());
   std::vector<bool> have(plan.FlightCount(), false);
   for (const FlightRecord& r : journal.Recorded()) {

@@ -174,13 +174,75 @@ TEST(OutputSafety, ReplacesItsOwnResultWholeAndLeavesNothingBeside) {
   EXPECT_EQ(beside, (std::set<std::string>{"result"}));
 }
 
-// An empty folder holds nothing to lose (e.g. made by mktemp -d): it is written.
+// An empty folder holds nothing to lose (e.g. made by mktemp -d): every command writes it. A folder holding only a
+// hidden file is not empty, and is refused like any folder helitrack did not write.
 TEST(OutputSafety, WritesIntoAnEmptyFolder) {
   const test::ScratchDir dir("empty_folder");
-  fs::create_directories(dir.path() / "empty");
-  ASSERT_EQ(test::RunCommand(kCli + " run " + kPaperScenario + " --quiet --set duration_s=1 --out " +
-                             (dir.path() / "empty").string()).exit_code, 0);
-  EXPECT_TRUE(io::ReadResultMarker(dir.path() / "empty").has_value());
+  const std::string controller = test::SourcePath("config/controllers/cascaded_pid.yaml");
+  const std::vector<std::pair<std::string, std::string>> commands = {
+      {"run", kCli + " run " + kPaperScenario + " --quiet --set duration_s=1 --out "},
+      {"compare", kCli + " compare " + kPaperScenario + " --quiet --set duration_s=1 --controllers " + controller +
+                      " --out "},
+      {"robustness", kCli + " robustness " + kPaperScenario +
+                         " --quiet --set duration_s=1 --samples 1 --scale vehicle.mass_kg=1:1 --out "}};
+  for (const auto& [kind, command] : commands) {
+    const fs::path empty = dir.path() / ("empty_" + kind);
+    fs::create_directories(empty);
+    const test::CommandResult r = test::RunCommand(command + empty.string());
+    ASSERT_EQ(r.exit_code, 0) << kind << "\n" << r.output;
+    ASSERT_TRUE(io::ReadResultMarker(empty).has_value()) << kind;
+    EXPECT_EQ(io::ReadResultMarker(empty)->kind, kind);
+    EXPECT_EQ(io::ReadResultMarker(empty)->state, "complete");
+
+    const fs::path hidden = dir.path() / ("hidden_" + kind);
+    dir.Write(("hidden_" + kind) + "/.keep", "kept\n");
+    const test::CommandResult refused = test::RunCommand(command + hidden.string());
+    EXPECT_EQ(refused.exit_code, 2) << kind << "\n" << refused.output;
+    EXPECT_NE(refused.output.find("is a folder helitrack did not write"), std::string::npos) << refused.output;
+    EXPECT_EQ(ReadFile(hidden / ".keep"), "kept\n");
+  }
+  std::set<std::string> beside;
+  for (const auto& e : fs::directory_iterator(dir.path())) beside.insert(e.path().filename().string());
+  EXPECT_EQ(beside.size(), 6u);  // the six folders, and nothing else (no staging, no lock)
+}
+
+// The empty folder is checked when the run starts and again just before the exchange, but a program that does not
+// take helitrack's lock may put a file into it in between: the folder swapped out is then not empty, so it is
+// swapped back as it is (the file kept) and the run refuses with exit 2. The writer is slowed (1 s at each step of
+// the commit) and the file written in the middle of the pause between the last check and the exchange.
+pid_t Spawn(const std::vector<std::string>& args, const std::vector<std::string>& extra_env);  // below
+
+TEST(OutputSafety, AnEmptyFolderThatGetsAFileWhileARunWritesIsKeptAsItIs) {
+  const test::ScratchDir dir("empty_race");
+  const fs::path out = dir.path() / "empty";
+  fs::create_directories(out);
+  const pid_t pid = Spawn({kCli, "run", kPaperScenario, "--quiet", "--set", "duration_s=1", "--out", out.string()},
+                          {"HELITRACK_TEST_SLOW_WRITER_MS=1000"});
+  ASSERT_GT(pid, 0);
+  // The commit begins with the marker in the staging folder; then pause, sync, pause, the last check, pause, exchange.
+  const auto marker_written = [&] {
+    for (const auto& e : fs::directory_iterator(dir.path()))
+      if (e.path().filename() != "empty" && fs::exists(e.path() / ".helitrack-result")) return true;
+    return false;
+  };
+  int status = 0;
+  bool exited = false;
+  const auto deadline = std::chrono::steady_clock::now() + std::chrono::seconds(60);
+  while (!marker_written() && !exited && std::chrono::steady_clock::now() < deadline) {
+    std::this_thread::sleep_for(std::chrono::milliseconds(5));
+    exited = waitpid(pid, &status, WNOHANG) == pid;
+  }
+  ASSERT_FALSE(exited) << "the run ended before it wrote (exit " << WEXITSTATUS(status) << ")";
+  ASSERT_TRUE(marker_written());
+  std::this_thread::sleep_for(std::chrono::milliseconds(2500));
+  std::ofstream(out / "written_meanwhile.txt") << "a user's file\n";
+  ASSERT_EQ(waitpid(pid, &status, 0), pid);
+  ASSERT_TRUE(WIFEXITED(status));
+  EXPECT_EQ(WEXITSTATUS(status), 2);
+  EXPECT_EQ(Snapshot(out), (std::map<std::string, std::string>{{"written_meanwhile.txt", "a user's file\n"}}));
+  std::set<std::string> beside;
+  for (const auto& e : fs::directory_iterator(dir.path())) beside.insert(e.path().filename().string());
+  EXPECT_EQ(beside, (std::set<std::string>{"empty"}));
 }
 
 // What a killed run leaves beside the result (a staging folder, a lock file) is removed by the next run on that

@@ -128,8 +128,14 @@ class StagedResultDirectory {
   const std::filesystem::path& target() const { return target_; }
   /// Makes the staged files the result at target(). Throws std::runtime_error (target untouched) on failure.
   void Commit();
+  /// Commit() for a folder that goes on being written in place (a study's journal, helitrack/study/journal.hpp):
+  /// the marker says `state` (e.g. "in_progress"), and the lock is handed to the caller instead of released, so
+  /// that no other helitrack run writes the folder while the caller does.
+  std::unique_ptr<OutputLock> CommitAndKeepLock(const std::string& state);
 
  private:
+  void Publish(const std::string& state);
+
   std::filesystem::path target_;
   std::filesystem::path staging_;
   std::string kind_;

@@ -1,16 +1,24 @@
 #pragma once
 // A study folder written in place as a journal (docs/scale.md): the marker .helitrack-result from its creation,
-// study.json (what the study is: version, settings, the resolved scenarios), and flights.jsonl, one finished
-// flight's record per line, appended and flushed as each flight ends. A study killed part way (kill -9, a node
-// lost, a time limit) is resumed from it: only the flights missing from the journal are flown.
+// study.json (what the study is: version, settings, the resolved scenarios, and their config hash), and
+// flights.jsonl, one finished flight's record per line, appended and flushed as each flight ends. A study killed
+// part way (kill -9, a node lost, a time limit) is resumed from it: only the flights missing from the journal are
+// flown.
+//
+// The folder is a result folder like any other (helitrack/io/results_io.hpp, docs/output-safety.md): it is checked
+// by io::CheckOutputDirectory, created by io::StagedResultDirectory (an old result there is exchanged for the new
+// study in one rename), and the journal holds the same io::OutputLock as every other writer of that path from its
+// creation (or resumption) to its destruction, so two studies, or a study and a `run`, never write it at once.
 #include <cstddef>
 #include <filesystem>
+#include <memory>
 #include <nlohmann/json.hpp>
 #include <optional>
 #include <string>
 #include <vector>
 
 #include "helitrack/io/config_reader.hpp"
+#include "helitrack/io/results_io.hpp"
 #include "helitrack/study/runner.hpp"
 
 namespace helitrack::study {
@@ -27,16 +35,19 @@ class StudyFolderError : public io::ConfigError {
 /// The journal of one study folder. Not thread-safe: the runner's on_done serialises the appends.
 class StudyJournal {
  public:
-  /// Starts a new study in `directory`: an existing helitrack result folder there is replaced, any other non-empty
-  /// folder or a file is refused (StudyFolderError). Writes the marker (state in_progress), study.json and an
-  /// empty journal.
+  /// Starts a new study in `directory` (io::StagedResultDirectory): refused with io::OutputError, touching nothing,
+  /// where io::CheckOutputDirectory refuses (a file, a folder helitrack did not write, a folder holding one of
+  /// `inputs`, `.`, home ...) or another helitrack run holds the folder's lock. An existing helitrack result there
+  /// is replaced in one rename by a folder holding the marker (state in_progress), study.json and an empty journal.
   static StudyJournal Create(const std::filesystem::path& directory, const std::string& kind,
-                             const nlohmann::json& identity);
-  /// Reopens a study folder to finish it: refused (StudyFolderError naming the first setting that differs) unless
-  /// its study.json equals `identity` (version, kind, settings, resolved scenarios). A last line cut short by a
-  /// kill is dropped; every complete line is kept.
+                             const nlohmann::json& identity, const std::vector<std::string>& inputs = {});
+  /// Reopens a study folder to finish it, under its lock. Refused (StudyFolderError, one line) unless it is a study
+  /// folder of `kind` (the marker and study.json), study.json is whole (its config hash matches its contents) and
+  /// describes this study (its config hash equals ConfigHash(identity); the message names the first setting that
+  /// differs); refused (io::OutputError) where io::CheckOutputDirectory refuses or another run holds the lock. A last
+  /// line cut short by a kill is dropped; every complete line is kept.
   static StudyJournal Resume(const std::filesystem::path& directory, const std::string& kind,
-                             const nlohmann::json& identity);
+                             const nlohmann::json& identity, const std::vector<std::string>& inputs = {});
 
   StudyJournal(StudyJournal&&) noexcept;
   StudyJournal& operator=(StudyJournal&&) noexcept;
@@ -54,15 +65,20 @@ class StudyJournal {
   const std::filesystem::path& directory() const { return directory_; }
 
  private:
-  StudyJournal(std::filesystem::path directory, std::string kind);
+  StudyJournal(std::filesystem::path directory, std::string kind, std::unique_ptr<io::OutputLock> lock);
   void Open();
 
   std::filesystem::path directory_;
   std::string kind_;
+  std::unique_ptr<io::OutputLock> lock_;  ///< held from Create/Resume to destruction
   int fd_ = -1;
   double last_sync_s_ = 0.0;
   std::vector<FlightRecord> recorded_;
 };
+
+/// The config hash of a study identity: 16 hex digits of FNV-1a (64 bit) over its JSON text (keys sorted). Written
+/// into study.json as "config_hash"; a study folder is resumed only by a study of the same hash.
+std::string ConfigHash(const nlohmann::json& identity);
 
 /// The first difference between two study identities as "KEY: was A, now B", or nothing when equal.
 std::optional<std::string> FirstDifference(const nlohmann::json& recorded, const nlohmann::json& current);

@@ -90,6 +90,7 @@ class RobustnessPlan {
   std::vector<StudyController> controllers;
   std::optional<PlantStepChoice> plant_step;  ///< with settings.plant_step_auto
   std::vector<std::string> notes;             ///< the nominal scenarios' io::Scenario::notes, for the user
+  std::vector<std::string> input_files;       ///< every file the study reads (io::Scenario::input_files)
 };
 
 struct ControllerSummary {
