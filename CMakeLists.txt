@@ -37,8 +37,10 @@ if(HELITRACK_FUZZ)
   if(NOT CMAKE_CXX_COMPILER_ID MATCHES "Clang")
     message(FATAL_ERROR "HELITRACK_FUZZ needs clang with libFuzzer: -DCMAKE_CXX_COMPILER=clang++-14")
   endif()
-  # Coverage for libFuzzer in every library, address and undefined-behaviour checks everywhere.
-  add_compile_options(-fsanitize=fuzzer-no-link,address,undefined -fno-omit-frame-pointer -fno-sanitize-recover=all)
+  # Coverage for libFuzzer and address checks in every library; undefined-behaviour checks in the loaders (io) and
+  # the fuzz target, where the fuzzed bytes are parsed (below). UBSan doubles the compile time of the Eigen-heavy
+  # core, whose undefined behaviour the sanitizer build of the unit suite checks (make test-sanitize).
+  add_compile_options(-fsanitize=fuzzer-no-link,address -fno-omit-frame-pointer -fno-sanitize-recover=all)
   add_link_options(-fsanitize=address,undefined)
 endif()
 
@@ -76,6 +78,9 @@ target_link_libraries(helitrack_io PUBLIC helitrack yaml-cpp nlohmann_json::nloh
                       PRIVATE fmt::fmt $<BUILD_INTERFACE:helitrack_warnings>)
 target_compile_definitions(helitrack_io PRIVATE HELITRACK_VERSION="${PROJECT_VERSION}")  # in result markers
 set_target_properties(helitrack_io PROPERTIES POSITION_INDEPENDENT_CODE ON)  # linked into the Python module
+if(HELITRACK_FUZZ)
+  target_compile_options(helitrack_io PRIVATE -fsanitize=undefined)
+endif()
 
 # Studies: flights flown on a pool of threads and summarised (compare, robustness, suite). On top of io.
 file(GLOB_RECURSE HELITRACK_STUDY_SOURCES CONFIGURE_DEPENDS src/study/*.cpp)

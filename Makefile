@@ -16,7 +16,7 @@ LAUNCHER       := $(if $(shell command -v ccache),-DCMAKE_CXX_COMPILER_LAUNCHER=
 CMAKE_FLAGS = -G Ninja -DCMAKE_BUILD_TYPE=$(BUILD_TYPE) -DHELITRACK_WERROR=$(WERROR) $(LAUNCHER) \
               -DPython3_EXECUTABLE=$(PYTHON)
 
-.PHONY: all deps build demo test bench test-sanitize mutation clean
+.PHONY: all deps build demo test bench test-sanitize fuzz mutation clean
 
 all: build
 
@@ -53,6 +53,13 @@ test-sanitize: deps
 	@cmake --build $(SANITIZE_DIR) -j $(JOBS)
 	@cd $(SANITIZE_DIR) && ASAN_OPTIONS=detect_leaks=1:abort_on_error=1 UBSAN_OPTIONS=print_stacktrace=1 \
 	  ctest --output-on-failure -j $(JOBS)
+
+# Fuzzing of the settings loaders (docs/testing.md, "Fuzzing"): a clang + libFuzzer build in build-fuzz/ (the
+# packages come from scripts/install-deps.sh), then FUZZ_SECONDS of fuzzing per loader. A missing clang or libFuzzer
+# fails here (FUZZ_REQUIRE=1); tests/fuzz/run_fuzz.sh run by hand skips instead.
+FUZZ_SECONDS ?= 60
+fuzz: deps
+	@FUZZ_REQUIRE=1 JOBS=$(JOBS) bash tests/fuzz/run_fuzz.sh $(FUZZ_SECONDS)
 
 # Mutation testing (docs/testing.md): each mutant of tools/mutation.py built in a copy of the tree and run against the
 # unit suite. Slow (minutes per mutant, one build at a time); not part of `make test` or CI.

@@ -2,4 +2,5 @@
 add_executable(helitrack_fuzz_config fuzz_config.cpp)
 target_link_libraries(helitrack_fuzz_config PRIVATE helitrack_io helitrack_warnings)
 target_compile_definitions(helitrack_fuzz_config PRIVATE HELITRACK_SOURCE_DIR="${PROJECT_SOURCE_DIR}")
+target_compile_options(helitrack_fuzz_config PRIVATE -fsanitize=undefined)
 target_link_options(helitrack_fuzz_config PRIVATE -fsanitize=fuzzer)
