@@ -67,6 +67,8 @@ int RunCli(int argc, char** argv) {
   AddOverrides(run_cmd, &run.overrides, "Override a setting by its dotted path, KEY=VALUE (repeatable)");
   run_cmd->add_flag("--quiet", run.quiet, "Print nothing on success");
   AddAllowLargeWork(run_cmd, &run.allow_large_work);
+  run_cmd->add_flag("--allow-infeasible", run.allow_infeasible,
+                    "Fly a reference beyond the controller's thrust or tilt limit (marked in summary.json)");
 
   CompareCliOptions compare;
   CLI::App* compare_cmd =
@@ -79,6 +81,8 @@ int RunCli(int argc, char** argv) {
   AddOverrides(compare_cmd, &compare.overrides, "Override a scenario setting, KEY=VALUE (repeatable)");
   AddStudyOptions(compare_cmd, &compare.jobs, &compare.quiet);
   AddAllowLargeWork(compare_cmd, &compare.allow_large_work);
+  compare_cmd->add_flag("--allow-infeasible", compare.allow_infeasible,
+                        "Fly a reference beyond a controller's thrust or tilt limit (marked in summary.json)");
 
   RobustnessCliOptions robustness;
   CLI::App* robustness_cmd = app.add_subcommand(
@@ -120,11 +124,57 @@ int RunCli(int argc, char** argv) {
                            "Fly over the ranks of mpirun/srun: rank 0 hands out flights and writes (docs/scale.md)");
 #endif
 
+  SuiteCliOptions suite;
+  CLI::App* suite_cmd =
+      app.add_subcommand("suite", "Fly every scenario of a folder with every controller and tabulate the metrics");
+  suite_cmd->add_option("suite_dir", suite.suite_dir, "Folder of scenario files, e.g. config/suite")->required();
+  suite_cmd->add_option("--controllers", suite.controller_files, "Controller YAML files (each replaces the scenario's)")
+      ->required();
+  suite_cmd->add_option("--out", suite.out_dir, "Results folder (default: results/suite_<folder name>)");
+  AddOverrides(suite_cmd, &suite.overrides, "Override a setting of every scenario, KEY=VALUE (repeatable)");
+  suite_cmd->add_flag("--allow-infeasible", suite.allow_infeasible,
+                      "Fly references beyond a controller's thrust or tilt limit (marked in suite.json)");
+  suite_cmd->add_flag("--timeseries", suite.timeseries,
+                      "Also write each flight's timeseries.csv and summary.json (<scenario>/<controller>/)");
+  AddAllowLargeWork(suite_cmd, &suite.allow_large_work);
+  AddStudyOptions(suite_cmd, &suite.jobs, &suite.quiet);
+
+  TuneCliOptions tune;
+  CLI::App* tune_cmd = app.add_subcommand(
+      "tune", "Search controller settings that fly the training scenarios best under model error (docs/tuning.md)");
+  tune_cmd->add_option("--controller", tune.controller_file, "Base controller YAML file (the template of tuned.yaml)")
+      ->required();
+  tune_cmd
+      ->add_option("--search", tune.search,
+                   "A setting of the controller file and its range, KEY=LOW:HIGH[:log]; KEY[i] or KEY[i,j] for list "
+                   "elements (repeatable)")
+      ->required();
+  tune_cmd->add_option("--scenarios", tune.scenario_files, "Training scenario YAML files")->required();
+  tune_cmd->add_option("--reference", tune.reference_file,
+                       "Controller the objective is normalised by (default: the base controller)");
+  tune_cmd->add_option("--scale", tune.scales, "Model error per sample, KEY=LOW:HIGH, as robustness --scale (repeatable)");
+  tune_cmd->add_option("--samples", tune.samples, "Monte Carlo samples per scenario (default: 4 with --scale, else 1)")
+      ->check(CLI::PositiveNumber);
+  tune_cmd->add_option("--budget", tune.budget, "Objective evaluations in all (each flies every scenario and sample)")
+      ->capture_default_str();
+  tune_cmd->add_option("--seed", tune.seed, "Seed of the samples and of the optimiser")
+      ->check(kSeedValidator)
+      ->capture_default_str();
+  tune_cmd->add_option("--weight", tune.weights, "An objective weight, NAME=VALUE (docs/tuning.md; repeatable)");
+  tune_cmd->add_option("--global-fraction", tune.global_fraction, "Share of the budget for the global stage")
+      ->capture_default_str();
+  tune_cmd->add_option("--out", tune.out_dir, "Results folder (default: results/tune_<controller file stem>)");
+  AddOverrides(tune_cmd, &tune.overrides, "Override a setting of every scenario, KEY=VALUE (repeatable)");
+  AddAllowLargeWork(tune_cmd, &tune.allow_large_work);
+  AddStudyOptions(tune_cmd, &tune.jobs, &tune.quiet);
+
   const std::vector<std::pair<CLI::App*, std::function<int()>>> commands = {
       {trim_cmd, [&] { return RunTrim(trim); }},
       {run_cmd, [&] { return RunScenario(run); }},
       {compare_cmd, [&] { return RunCompare(compare); }},
       {robustness_cmd, [&] { return RunRobustness(robustness); }},
+      {suite_cmd, [&] { return RunSuite(suite); }},
+      {tune_cmd, [&] { return RunTune(tune); }},
   };
 
   try {

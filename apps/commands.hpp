@@ -23,6 +23,7 @@ struct RunCliOptions {
   std::vector<std::string> overrides;
   bool quiet = false;
   bool allow_large_work = false;  ///< lift the work limits of io/work_limits.hpp
+  bool allow_infeasible = false;  ///< fly a reference beyond the controller's thrust/tilt limits (marked)
 };
 
 struct CompareCliOptions {
@@ -33,6 +34,7 @@ struct CompareCliOptions {
   int jobs = 0;        ///< worker threads; 0: every core
   bool quiet = false;  ///< no progress line, nothing printed on success
   bool allow_large_work = false;
+  bool allow_infeasible = false;
 };
 
 struct RobustnessCliOptions {
@@ -53,7 +55,39 @@ struct RobustnessCliOptions {
   bool allow_large_work = false;
 };
 
+struct SuiteCliOptions {
+  std::string suite_dir;                      ///< a folder of scenario files (*.yaml), e.g. config/suite
+  std::vector<std::string> controller_files;  ///< each replaces every scenario's controller
+  std::string out_dir;
+  std::vector<std::string> overrides;
+  bool allow_infeasible = false;
+  bool allow_large_work = false;
+  bool timeseries = false;  ///< also write each flight's timeseries.csv and summary.json (<scenario>/<controller>/)
+  int jobs = 0;             ///< worker threads; 0: every core
+  bool quiet = false;       ///< no progress line, nothing printed on success
+};
+
+struct TuneCliOptions {
+  std::string controller_file;              ///< the base controller (the template of tuned.yaml)
+  std::string reference_file;               ///< the normaliser of the objective (empty: the base controller)
+  std::vector<std::string> search;          ///< KEY=LOW:HIGH[:log]
+  std::vector<std::string> scenario_files;  ///< training scenarios
+  std::vector<std::string> scales;          ///< model error, as robustness --scale
+  int samples = 0;                          ///< 0: 4 with --scale, else 1
+  int budget = 100;
+  unsigned long long seed = 1;
+  std::vector<std::string> weights;  ///< NAME=VALUE (tune::ObjectiveWeights)
+  double global_fraction = 0.6;
+  std::vector<std::string> overrides;
+  std::string out_dir;
+  int jobs = 0;
+  bool quiet = false;
+  bool allow_large_work = false;
+};
+
 int RunTrim(const TrimCliOptions& options);
+int RunTune(const TuneCliOptions& options);
+int RunSuite(const SuiteCliOptions& options);
 int RunRobustness(const RobustnessCliOptions& options);
 int RunScenario(const RunCliOptions& options);
 int RunCompare(const CompareCliOptions& options);

@@ -4,7 +4,7 @@ include(GoogleTest)
 # Unit and property tests: every tests/unit/*_test.cpp goes into one binary.
 file(GLOB HELITRACK_UNIT_TESTS CONFIGURE_DEPENDS ${CMAKE_CURRENT_SOURCE_DIR}/unit/*_test.cpp)
 add_executable(helitrack_tests ${HELITRACK_UNIT_TESTS} ${CMAKE_CURRENT_SOURCE_DIR}/unit/test_util.cpp)
-target_link_libraries(helitrack_tests PRIVATE helitrack helitrack_io helitrack_study GTest::gtest GTest::gtest_main helitrack_warnings)
+target_link_libraries(helitrack_tests PRIVATE helitrack helitrack_io helitrack_study helitrack_tune GTest::gtest GTest::gtest_main helitrack_warnings)
 # Shared test support (tests/support/*.hpp, header-only), also used by bench/.
 target_include_directories(helitrack_tests PRIVATE ${CMAKE_CURRENT_SOURCE_DIR})
 target_compile_definitions(helitrack_tests PRIVATE
@@ -64,4 +64,11 @@ if(TARGET helitrack_mpi)
     # Open MPI's own start-up allocations are reported by LeakSanitizer; the study's memory errors are still caught.
     set_tests_properties(mpi_study_identity PROPERTIES ENVIRONMENT "ASAN_OPTIONS=detect_leaks=0:abort_on_error=1")
   endif()
+endif()
+
+# The figure scripts (tools/*.py) against small results, with the system interpreter that has matplotlib and pytest.
+find_program(HELITRACK_SYSTEM_PYTHON NAMES python3 PATHS /usr/bin NO_DEFAULT_PATH)
+if(HELITRACK_SYSTEM_PYTHON)
+  add_test(NAME plot_suite_py COMMAND ${HELITRACK_SYSTEM_PYTHON} -m pytest -q ${CMAKE_CURRENT_SOURCE_DIR}/tools/test_plot_suite.py
+           WORKING_DIRECTORY ${PROJECT_SOURCE_DIR})
 endif()

@@ -120,17 +120,6 @@ double Number(const nlohmann::json& j, const char* key) {
   return j[key].get<double>();
 }
 
-std::optional<double> OptionalNumber(const nlohmann::json& j, const char* key) {
-  if (!j.contains(key)) throw std::runtime_error(std::string("record: '") + key + "' missing");
-  if (j[key].is_null()) return std::nullopt;
-  return Number(j, key);
-}
-
-bool Flag(const nlohmann::json& j, const char* key) {
-  if (!j.contains(key) || !j[key].is_boolean()) throw std::runtime_error(std::string("record: '") + key + "' missing");
-  return j[key].get<bool>();
-}
-
 }  // namespace
 
 nlohmann::json FlightRecordToJson(const FlightRecord& r) {
@@ -153,30 +142,13 @@ FlightRecord FlightRecordFromJson(const nlohmann::json& j) {
   FlightRecord r;
   r.index = j["flight"].get<std::size_t>();
   r.failure_reason = j["failure_reason"].get<std::string>();
-  const nlohmann::json& mj = j["metrics"];
-  const nlohmann::json& tj = j["timing"];
   RunMetrics& m = r.metrics;
-  m.rms_pos_error_m = Number(mj, "rms_pos_error_m");
-  m.max_pos_error_m = Number(mj, "max_pos_error_m");
-  m.rms_pos_error_last10s_m = Number(mj, "rms_pos_error_last10s_m");
-  m.max_pos_error_after_gust_m = OptionalNumber(mj, "max_pos_error_after_gust_m");
-  m.recovery_time_s = OptionalNumber(mj, "recovery_time_s");
-  m.max_abs_a_rad = Number(mj, "max_abs_a_rad");
-  m.max_abs_b_rad = Number(mj, "max_abs_b_rad");
-  m.T_M_min_N = Number(mj, "T_M_min_N");
-  m.T_M_max_N = Number(mj, "T_M_max_N");
-  m.T_T_min_N = Number(mj, "T_T_min_N");
-  m.T_T_max_N = Number(mj, "T_T_max_N");
-  m.saturated_fraction = Number(mj, "saturated_fraction");
-  m.inputs_within_limits = Flag(mj, "inputs_within_limits");
-  m.all_finite = Flag(mj, "all_finite");
-  m.failed = Flag(mj, "failed");
+  m = io::MetricsFromJson(j["metrics"]);
+  const nlohmann::json& tj = j["timing"];
   m.controller_step_us_p50 = Number(tj, "controller_step_us_p50");
   m.controller_step_us_p99 = Number(tj, "controller_step_us_p99");
   m.wall_s = Number(tj, "wall_s");
   m.realtime_factor = Number(tj, "realtime_factor");
-  // A metric added to io::MetricsToJson must be read here too, or a resumed study would lose it.
-  if (io::MetricsToJson(m) != mj) throw std::runtime_error("record: metrics carry keys this version does not read");
   return r;
 }
 

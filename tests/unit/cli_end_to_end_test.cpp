@@ -130,6 +130,7 @@ TEST(CompareCli, ExitsZeroWhenEveryFlightCompletesAndWritesEachRunAsRunWould) {
 TEST(CompareCli, ExitsOneWhenAFlightFailsAndStillWritesEveryRun) {
   // The paper's controller with a thrust ceiling of 10 N cannot hold the 80 N weight: its flight diverges (5 m
   // bound) while the unmodified controller completes. The comparison is still written, the failure marked.
+  // (--allow-infeasible: the reference check would refuse the weak controller before flight.)
   const test::ScratchDir dir("compare_fail");
   std::string weak = test::ReadFile(kPaperController);
   const std::string anchor = "  tilt_max_rad:";
@@ -139,7 +140,7 @@ TEST(CompareCli, ExitsOneWhenAFlightFailsAndStillWritesEveryRun) {
   const fs::path out = dir.path() / "cmp";
   const test::CommandResult r =
       test::RunCommand(kCli + " compare " + kPaperScenario + " --controllers " + kPaperController + " " + weak_file +
-                       " --set duration_s=4 --set divergence_position_error_m=5 --out " + out.string());
+                       " --allow-infeasible --set duration_s=4 --set divergence_position_error_m=5 --out " + out.string());
   EXPECT_EQ(r.exit_code, 1) << r.output;
   EXPECT_NE(r.output.find("FAILED"), std::string::npos) << r.output;
   const nlohmann::json cmp = ReadJson(out / "comparison.json");

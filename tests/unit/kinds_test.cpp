@@ -153,7 +153,12 @@ double WrappedDifference(double a, double b) { return std::atan2(std::sin(a - b)
 TEST_P(TrajectoryKind, BuildsFromDefaultsWithConsistentDerivatives) {
   nlohmann::json resolved;
   io::TrajectoryConfig config;
-  config.settings = ReadDefaults(io::TrajectoryKinds(), GetParam(), io::NoContext{}, &resolved);
+  // Every kind from its defaults; a path file has no default, so `file` reads the shipped example.
+  YAML::Node section(YAML::NodeType::Map);
+  section["type"] = GetParam();
+  if (GetParam() == "file") section["path"] = "paths/survey_leg.csv";
+  io::ConfigReader reader(section, "trajectory", &resolved);
+  config.settings = io::TrajectoryKinds().Read(reader, io::TrajectoryReadContext{test::SourcePath("config")});
   EXPECT_EQ(config.TypeName(), GetParam());
   EXPECT_EQ(resolved["type"], GetParam());
   const auto trajectory = io::MakeTrajectory(config);
@@ -200,7 +205,7 @@ void ExpectUnknownTypeNamesEveryRow(const Table& table, const Context& context) 
 
 TEST(KindTable, UnknownTypeNamesTheKeyAndEveryRow) {
   ExpectUnknownTypeNamesEveryRow(io::ControllerKinds(), Vehicle());
-  ExpectUnknownTypeNamesEveryRow(io::TrajectoryKinds(), io::NoContext{});
+  ExpectUnknownTypeNamesEveryRow(io::TrajectoryKinds(), io::TrajectoryReadContext{});
 }
 
 TEST(KindTable, EveryShippedScenarioFliesAKindOfTheTable) {

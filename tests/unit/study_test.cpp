@@ -64,6 +64,13 @@ TEST(FlightRecord, RoundTripsThroughItsJournalLineExactly) {
   r.metrics.failed = true;
   r.metrics.controller_step_us_p99 = 12.5;
   r.failure_reason = "position error 51 m exceeds the divergence bound";
+  r.metrics.thrust_tail.travel_per_s = 0.1 + 0.7;
+  r.metrics.tilt_lat.on_limit_fraction = 0.34;
+  EstimationMetrics e;  // a study with sensing resumes with its estimation figures
+  e.position_rms_last10s_m = Vec3(2.6e-3, 1.0 / 7.0, 4.5e-3);
+  e.counters.resets = 3;
+  e.counters.gnss_position_rejected = 21;
+  r.metrics.estimation = e;
   const std::string line = study::FlightRecordToJson(r).dump();
   const study::FlightRecord back = study::FlightRecordFromJson(nlohmann::json::parse(line));
   EXPECT_EQ(study::FlightRecordToJson(back).dump(), line);
@@ -71,6 +78,12 @@ TEST(FlightRecord, RoundTripsThroughItsJournalLineExactly) {
   EXPECT_EQ(back.metrics.max_pos_error_m, r.metrics.max_pos_error_m);
   EXPECT_FALSE(back.metrics.recovery_time_s.has_value());
   EXPECT_EQ(back.index, r.index);
+  EXPECT_EQ(back.metrics.thrust_tail.travel_per_s, r.metrics.thrust_tail.travel_per_s);
+  EXPECT_EQ(back.metrics.tilt_lat.on_limit_fraction, 0.34);
+  ASSERT_TRUE(back.metrics.estimation.has_value());
+  EXPECT_EQ(back.metrics.estimation->position_rms_last10s_m.y(), 1.0 / 7.0);
+  EXPECT_EQ(back.metrics.estimation->counters.resets, 3);
+  EXPECT_EQ(back.metrics.estimation->counters.gnss_position_rejected, 21);
   nlohmann::json unknown = study::FlightRecordToJson(r);
   unknown["metrics"]["a_metric_this_version_does_not_read"] = 1.0;
   EXPECT_THROW(study::FlightRecordFromJson(unknown), std::runtime_error);
