@@ -3,6 +3,7 @@
 #include <fmt/format.h>
 
 #include <filesystem>
+#include <variant>
 
 #include "helitrack/io/config_reader.hpp"
 #include "sensing_io.hpp"
@@ -201,6 +202,8 @@ Scenario LoadScenarioFromRoot(YAML::Node root, const std::string& path, const fs
   sc.input_files = {path};
   if (!vehicle_file.empty()) sc.input_files.push_back(vehicle_file);
   if (!controller_file.empty()) sc.input_files.push_back(controller_file);
+  if (const auto* path_file = std::get_if<PathFileSettings>(&sc.trajectory.settings))
+    sc.input_files.push_back(path_file->file);  // the `file` trajectory's CSV: an input, like the YAML files
 
   // The controller's period against the plant step: a rule between two sections, named by both keys here, where
   // the controller's key is known (ValidateSimulationSettings checks it too, for callers without a file).

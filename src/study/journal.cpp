@@ -59,9 +59,15 @@ std::optional<std::string> FirstDifference(const nlohmann::json& recorded, const
   if (recorded == current) return std::nullopt;
   // The command line's settings first: a changed --set also changes the resolved scenarios, and the setting the
   // user typed is the one to name.
-  for (const char* key : {"version", "kind", "settings"}) {
+  for (const char* key : {"version", "kind", "settings", "resolved", "inputs"}) {
     if (recorded.is_object() && current.is_object() && recorded.contains(key) && current.contains(key) &&
         recorded[key] != current[key]) {
+      if (std::string(key) == "inputs" && recorded[key].is_object() && current[key].is_object()) {
+        for (const auto& [file, hash] : current[key].items()) {  // file -> ContentHash of its bytes
+          if (!recorded[key].contains(file)) return "input file '" + file + "' was not an input when the study began";
+          if (recorded[key][file] != hash) return "input file '" + file + "' changed since the study began";
+        }
+      }
       const auto inner = FirstDifference(recorded[key], current[key]);
       if (inner) return std::string(key) + (inner->front() == ':' ? "" : ".") + *inner;
     }
@@ -79,14 +85,16 @@ std::optional<std::string> FirstDifference(const nlohmann::json& recorded, const
   return key + ": was " + was + ", now " + now;
 }
 
-std::string ConfigHash(const nlohmann::json& identity) {
+std::string ContentHash(std::string_view bytes) {
   std::uint64_t hash = 14695981039346656037ULL;  // FNV-1a, 64 bit
-  for (const char c : identity.dump()) {
+  for (const char c : bytes) {
     hash ^= static_cast<unsigned char>(c);
     hash *= 1099511628211ULL;
   }
   return fmt::format("{:016x}", hash);
 }
+
+std::string ConfigHash(const nlohmann::json& identity) { return ContentHash(identity.dump()); }
 
 StudyJournal::StudyJournal(fs::path directory, std::string kind, std::unique_ptr<io::OutputLock> lock)
     : directory_(std::move(directory)), kind_(std::move(kind)), lock_(std::move(lock)) {}

@@ -5,6 +5,7 @@
 #include <algorithm>
 #include <cmath>
 #include <fstream>
+#include <iterator>
 #include <limits>
 #include <mutex>
 #include <optional>
@@ -261,6 +262,13 @@ nlohmann::json RobustnessPlan::Identity() const {
     resolved[c.name] = c.resolved;
     files.push_back(c.file);
   }
+  // The bytes of every file read: the resolved scenarios hold the settings, not e.g. a path CSV's samples.
+  nlohmann::json inputs = nlohmann::json::object();
+  for (const std::string& file : input_files) {
+    std::ifstream in(file, std::ios::binary);
+    const std::string bytes((std::istreambuf_iterator<char>(in)), std::istreambuf_iterator<char>());
+    inputs[file] = in ? ContentHash(bytes) : std::string("unreadable");
+  }
   return {{"version", StudyVersion()},
           {"kind", "robustness"},
           {"settings",
@@ -272,7 +280,8 @@ nlohmann::json RobustnessPlan::Identity() const {
             {"controllers", files},
             {"set", o.overrides},
             {"timeseries", o.timeseries}}},
-          {"resolved", resolved}};
+          {"resolved", resolved},
+          {"inputs", inputs}};
 }
 
 RobustnessReport Summarise(const RobustnessPlan& plan, const std::vector<FlightRecord>& records) {

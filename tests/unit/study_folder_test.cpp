@@ -166,6 +166,47 @@ TEST(StudyFolder, IsResumedOnlyByTheStudyThatBeganIt) {
   EXPECT_EQ(same.Recorded()[0].index, 0u);
 }
 
+// A path CSV is an input like the YAML files, but the resolved scenario holds its name, not its samples: study.json
+// holds the hash of every input file's bytes, so a study is not resumed on a path that changed since it began; and
+// no result may be written over the CSV's folder.
+TEST(StudyFolder, IsNotResumedAfterAnInputFileChanged) {
+  const test::ScratchDir dir("study_folder_csv");
+  const std::string csv = "time_s,x_m,y_m,z_m\n0,0,0,-2\n1,0.5,0,-2\n2,1,0,-2\n3,1.5,0,-2\n4,2,0,-2\n";
+  dir.Write("paths/leg.csv", csv);
+  const std::string scenario = dir.Write(
+      "s.yaml", "duration_s: 2.0\n"
+                "vehicle: {file: " + test::SourcePath("config/vehicles/xcell60.yaml") + "}\n"
+                "initial_state: {position_ned_m: [0, 0, -2]}\n"
+                "wind: {gust: {enabled: false}}\n"
+                "trajectory: {type: file, path: paths/leg.csv}\n"
+                "controller: {file: " + test::SourcePath("config/controllers/cascaded_pid.yaml") + "}\n");
+  const fs::path out = dir.path() / "study";
+  const std::string study = kCli + " robustness " + scenario + " --scale vehicle.mass_kg=0.9:1.1 --samples 2 --quiet";
+  ASSERT_EQ(test::RunCommand(study + " --out " + out.string()).exit_code, 0);
+  EXPECT_EQ(test::RunCommand(study + " --resume " + out.string()).exit_code, 0);  // the same files: resumed
+
+  dir.Write("paths/leg.csv", "time_s,x_m,y_m,z_m\n0,0,0,-2\n1,0.5,0,-2\n2,1,0.1,-2\n3,1.5,0,-2\n4,2,0,-2\n");
+  const auto before = Snapshot(dir.path());
+  const test::CommandResult changed = test::RunCommand(study + " --resume " + out.string());
+  EXPECT_EQ(changed.exit_code, 2) << changed.output;
+  EXPECT_NE(changed.output.find("the study there has other settings (input file '" +
+                                (dir.path() / "paths/leg.csv").string() + "' changed since the study began)"),
+            std::string::npos)
+      << changed.output;
+  EXPECT_EQ(std::count(changed.output.begin(), changed.output.end(), '\n'), 1) << changed.output;
+  EXPECT_EQ(Snapshot(dir.path()), before);
+
+  for (const std::string& command : {kCli + " run " + scenario + " --quiet --out " + (dir.path() / "paths").string(),
+                                     study + " --out " + (dir.path() / "paths").string()}) {
+    io::WriteResultMarker(dir.path() / "paths", {});  // even a helitrack result may not swallow an input
+    const auto with_marker = Snapshot(dir.path());
+    const test::CommandResult r = test::RunCommand(command);
+    EXPECT_EQ(r.exit_code, 2) << r.output;
+    EXPECT_NE(r.output.find("contains the input file"), std::string::npos) << r.output;
+    EXPECT_EQ(Snapshot(dir.path()), with_marker);
+  }
+}
+
 // An empty folder holds nothing to lose: a study starts there (docs/output-safety.md).
 TEST(StudyFolder, StartsInAnEmptyFolder) {
   const test::ScratchDir dir("study_folder_empty");

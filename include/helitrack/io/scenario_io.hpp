@@ -20,7 +20,8 @@ namespace helitrack::io {
 struct Scenario {
   std::string name;
   std::string source_path;
-  /// Every file the scenario was read from (scenario, vehicle, controller): a result folder may not contain them.
+  /// Every file the scenario was read from (scenario, vehicle, controller, the `file` trajectory's CSV): a result
+  /// folder may not contain them.
   std::vector<std::string> input_files;
   HelicopterParameters vehicle;
   SimulationSettings simulation;

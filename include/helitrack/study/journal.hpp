@@ -15,6 +15,7 @@
 #include <nlohmann/json.hpp>
 #include <optional>
 #include <string>
+#include <string_view>
 #include <vector>
 
 #include "helitrack/io/config_reader.hpp"
@@ -76,11 +77,16 @@ class StudyJournal {
   std::vector<FlightRecord> recorded_;
 };
 
-/// The config hash of a study identity: 16 hex digits of FNV-1a (64 bit) over its JSON text (keys sorted). Written
-/// into study.json as "config_hash"; a study folder is resumed only by a study of the same hash.
+/// 16 hex digits of FNV-1a (64 bit) over `bytes`: a fingerprint (not a defence against a forger).
+std::string ContentHash(std::string_view bytes);
+
+/// The config hash of a study identity: ContentHash of its JSON text (keys sorted). Written into study.json as
+/// "config_hash"; a study folder is resumed only by a study of the same hash.
 std::string ConfigHash(const nlohmann::json& identity);
 
-/// The first difference between two study identities as "KEY: was A, now B", or nothing when equal.
+/// The first difference between two study identities as "KEY: was A, now B" (the settings first, then the resolved
+/// scenarios, then the input files' contents, "input file 'F' changed since the study began"), or nothing when
+/// equal.
 std::optional<std::string> FirstDifference(const nlohmann::json& recorded, const nlohmann::json& current);
 
 }  // namespace helitrack::study
