@@ -155,10 +155,12 @@ TEST(TuneObjective, AFlightAsGoodAsTheReferenceScoresOneAndPenaltiesAdd) {
   c = r;
   c.recovery_time_s.reset();  // never recovered: the rest of the flight, 25 s against 7 s
   EXPECT_NEAR(tune::FlightScore(c, r, w, true, 25.0), (1.0 + 1.0 + 25.0 / 7.0 + 0.1) / 3.1, 1e-12);
+  r.saturated_fraction = 0.05;
+  EXPECT_DOUBLE_EQ(tune::FlightScore(r, r, w, true, 25.0), 1.0);  // saturation counts against the reference's
   c = r;
   c.saturated_fraction = 0.25;
   c.inputs_within_limits = false;
-  EXPECT_NEAR(tune::FlightScore(c, r, w, true, 25.0), 1.0 + 0.25 + 1.0, 1e-12);
+  EXPECT_NEAR(tune::FlightScore(c, r, w, true, 25.0), 1.0 + 0.20 + 1.0, 1e-12);
   c.failed = true;
   EXPECT_EQ(tune::FlightScore(c, r, w, true, 25.0), w.failure);
   // Without a gust only the tracking and the travel count.
@@ -324,6 +326,11 @@ TEST(TuneCli, FindsABetterControllerThanADetunedStart) {
   const double best = doc["best"]["objective"].get<double>();
   EXPECT_GT(start, 2.5) << "the detuned start should be clearly worse than the paper's controller (2)";
   EXPECT_LT(best, 0.7 * start);
+  // The objective is the mean plus the tail quantile (tail weight 1).
+  for (const char* which : {"start", "best"}) {
+    EXPECT_DOUBLE_EQ(doc[which]["objective"].get<double>(),
+                     doc[which]["mean"].get<double>() + doc[which]["tail"].get<double>()) << which;
+  }
   EXPECT_LT(doc["best"]["values"][0].get<double>(), 500.0);
 }
 
