@@ -2,6 +2,7 @@
 
 #include <fmt/core.h>
 
+#include <memory>
 #include <vector>
 
 #include "helitrack/io/results_io.hpp"
@@ -44,10 +45,11 @@ TuneRun RunTuneStudy(const TunePlan& plan, const TuneRunOptions& options) {
   nlohmann::json& doc = run.document;
   doc = {{"problem", plan.Identity()}, {"command", options.command}, {"status", "running"}};
   io::WriteTextFile(staged.path() / "tune.json", doc.dump(2) + "\n");
-  staged.Commit();
-  const fs::path dir = staged.target();  // the lock is held until `staged` goes
+  // Published in progress; the lock stays with this call until the tuning is written (a second tuning, a run or a
+  // study on the folder meanwhile is refused).
+  const std::unique_ptr<io::OutputLock> lock = staged.CommitAndKeepLock("in_progress");
+  const fs::path dir = staged.target();
   run.out_dir = dir;
-  io::WriteResultMarker(dir, {"tune", "in_progress", ""});
 
   TuneResult partial;
   const std::string title = "helitrack tune: " + fs::path(plan.settings.controller_file).stem().string();

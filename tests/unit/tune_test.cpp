@@ -351,11 +351,17 @@ TEST(TuneCli, AnInterruptedTuningLeavesTheBestSoFarWholeAndMarked) {
     if (std::count(history.begin(), history.end(), '\n') > 4) break;
     std::this_thread::sleep_for(std::chrono::milliseconds(20));
   }
+  // While it tunes, the folder is locked: a run on it is refused at once (docs/output-safety.md).
+  const test::CommandResult second =
+      test::RunCommand(kCli + " run " + kPaperScenario + " --quiet --set duration_s=1 --out " + out.string());
   kill(pid, SIGINT);
   int status = 0;
   waitpid(pid, &status, 0);
   ASSERT_TRUE(WIFEXITED(status));
   EXPECT_EQ(WEXITSTATUS(status), 130);
+  EXPECT_EQ(second.exit_code, 2) << second.output;
+  EXPECT_NE(second.output.find("another helitrack run is writing '" + out.string() + "'"), std::string::npos)
+      << second.output;
   const nlohmann::json doc = nlohmann::json::parse(test::ReadFile(out / "tune.json"));
   EXPECT_EQ(doc["status"], "interrupted");
   EXPECT_LT(doc["evaluations"].get<int>(), 400);
