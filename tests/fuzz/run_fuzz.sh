@@ -75,10 +75,13 @@ for target in "${targets[@]}"; do
   # -timeout: one input taking longer than 10 s is a hang (the work limits bound everything the loaders do).
   # -len_control=0: long inputs from the start (settings files of a few kB are the seeds).
   rc=0
-  HELITRACK_FUZZ_TARGET=$target "$fuzzer" -max_total_time="$seconds" -timeout=10 -rss_limit_mb=2048 \
+  # The target's copy of config/ goes under TMPDIR: a crash (which skips its clean-up) leaves it here, not in /tmp.
+  mkdir -p "$build/fuzz-tmp"
+  TMPDIR="$build/fuzz-tmp" HELITRACK_FUZZ_TARGET=$target "$fuzzer" -max_total_time="$seconds" -timeout=10 -rss_limit_mb=2048 \
     -max_len=16384 -len_control=0 -print_final_stats=1 -dict=tests/fuzz/settings.dict \
     -artifact_prefix="$artifacts/" "$corpus" "$seeds" > "$log" 2>&1 || rc=$?
   runs=$(sed -n 's/^stat::number_of_executed_units: *//p' "$log" | tail -1)
+  rm -rf "$build/fuzz-tmp"
   units=$(ls "$corpus" | wc -l)
   if [[ $rc -ne 0 ]]; then
     status=1
