@@ -6,6 +6,7 @@
 
 #include "common.hpp"
 #include "helitrack/io/config_reader.hpp"
+#include "helitrack/io/results_io.hpp"
 
 namespace helitrack::python {
 
@@ -65,6 +66,9 @@ PYBIND11_MODULE(_helitrack, m) {
   // Bad input (an unknown key, a value of the wrong type or out of range): the one-line message of the C++ library,
   // naming the key. A ValueError, so that `except ValueError` catches it too.
   pybind11::register_exception<helitrack::io::ConfigError>(m, "ConfigError", PyExc_ValueError);
+  // A result folder that may not be written (a file, a folder helitrack did not write, one being written by another
+  // run): bad input too, a subclass of ConfigError.
+  pybind11::register_exception<helitrack::io::OutputError>(m, "OutputError", m.attr("ConfigError").ptr());
   hp::BindModel(m);
   hp::BindControl(m);
   hp::BindEstimation(m);

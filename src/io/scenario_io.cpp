@@ -4,6 +4,7 @@
 
 #include <filesystem>
 #include <optional>
+#include <variant>
 
 #include "helitrack/io/config_reader.hpp"
 #include "helitrack/io/vehicle_io.hpp"
@@ -212,6 +213,8 @@ Scenario LoadScenarioFromRoot(YAML::Node root, const std::string& path, const fs
   sc.input_files = {path};
   if (!vehicle_file.empty()) sc.input_files.push_back(vehicle_file);
   if (!controller_file.empty()) sc.input_files.push_back(controller_file);
+  if (const auto* path_file = std::get_if<PathFileSettings>(&sc.trajectory.settings))
+    sc.input_files.push_back(path_file->file);  // the `file` trajectory's CSV: an input, like the YAML files
 
   if (const auto error = ValidateSimulationSettings(sc.simulation, period))
     throw ConfigError(RenameFields(*error, kSimulationFieldsInTheFile));
