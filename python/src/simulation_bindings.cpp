@@ -20,6 +20,7 @@
 #include "helitrack/sim/simulation.hpp"
 #include "helitrack/study/compare.hpp"
 #include "helitrack/study/robustness.hpp"
+#include "helitrack/study/suite.hpp"
 #include "helitrack/tune/tune_study.hpp"
 
 namespace helitrack::python {
@@ -521,6 +522,38 @@ void BindSimulation(py::module_& m) {
       "factors drawn per sample; every controller on the same samples, designed for the nominal vehicle; `jobs`\n"
       "threads, the GIL released. Writes out_dir (empty: results/robustness_<name>) as the CLI does and returns\n"
       "{'summary': robustness.json, 'csv': robustness.csv, 'out_dir', 'any_failed'}.");
+
+  m.def(
+      "suite",
+      [](const std::string& suite_dir, const std::vector<std::string>& controller_files, py::handle overrides,
+         const std::string& out_dir, int jobs, bool allow_infeasible, bool timeseries) {
+        study::SuiteSettings settings;
+        settings.suite_dir = suite_dir;
+        settings.controller_files = controller_files;
+        settings.overrides = OverridesFrom(overrides);
+        settings.allow_infeasible = allow_infeasible;
+        settings.timeseries = timeseries;
+        study::SuiteRunOptions options;
+        options.runner.jobs = jobs;
+        options.out_dir = out_dir;
+        options.command = "helitrack.suite (Python)";
+        study::SuiteRun run;
+        {
+          py::gil_scoped_release release;
+          run = study::RunSuiteStudy(study::SuitePlan::Prepare(settings), options);
+        }
+        py::dict out;
+        out["suite"] = JsonToPython(run.suite);
+        out["markdown"] = run.markdown;
+        out["out_dir"] = run.out_dir.string();
+        out["any_failed"] = run.any_failed;
+        return out;
+      },
+      py::arg("suite_dir"), py::arg("controller_files"), py::arg("overrides") = py::none(), py::arg("out_dir") = "",
+      py::arg("jobs") = 0, py::arg("allow_infeasible") = false, py::arg("timeseries") = false,
+      "`helitrack suite` (docs/suite.md): every scenario file of suite_dir flown with every controller file, on\n"
+      "`jobs` threads with the GIL released. Writes out_dir (empty: results/suite_<folder>) as the CLI does and\n"
+      "returns {'suite': suite.json, 'markdown': suite.md, 'out_dir', 'any_failed'}.");
 
   m.def(
       "tune",

@@ -60,3 +60,24 @@ def test_tune_equals_the_cli_and_writes_a_controller_that_loads(tmp_path, run_cl
     assert tuned["controller.outer.horizontal.input_weight"] == report["best_values"][0]
     with pytest.raises(helitrack.ConfigError, match="no_such_weight"):
         helitrack.tune(controller, ["outer.horizontal.no_such_weight=1:2"], [str(PAPER)], out_dir=str(tmp_path / "x"))
+
+
+def test_suite_equals_the_flights_it_is_made_of(tmp_path):
+    # A two-scenario suite: each entry's metrics equal simulate() of that scenario with that controller.
+    suite_dir = tmp_path / "mini_suite"
+    suite_dir.mkdir()
+    for name in ("paper_helix.yaml", "pirouette.yaml"):
+        text = (CONFIG_DIR / "suite" / name).read_text().replace("../", str(CONFIG_DIR) + "/")
+        (suite_dir / name).write_text(text)
+    report = helitrack.suite(str(suite_dir), CONTROLLERS, {"duration_s": 12.0}, out_dir=str(tmp_path / "out"), jobs=2)
+    assert not report["any_failed"]
+    flights = report["suite"]["flights"]
+    assert [(f["scenario"], f["controller"]) for f in flights] == [
+        ("paper_helix", "mpc_backstepping_paper"), ("paper_helix", "cascaded_pid"),
+        ("pirouette", "mpc_backstepping_paper"), ("pirouette", "cascaded_pid")]
+    for f in flights:
+        alone = helitrack.simulate(helitrack.load_scenario(str(suite_dir / (f["scenario"] + ".yaml")),
+                                                           {"duration_s": 12.0},
+                                                           controller_file=CONTROLLERS[0 if "mpc" in f["controller"] else 1]))
+        assert f["metrics"] == alone.metrics
+    assert report["markdown"] == (tmp_path / "out" / "suite.md").read_text()
