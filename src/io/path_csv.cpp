@@ -2,6 +2,7 @@
 
 #include <array>
 #include <cmath>
+#include <filesystem>
 #include <fstream>
 #include <sstream>
 #include <vector>
@@ -34,6 +35,14 @@ std::string text_of(double x) {
 }  // namespace
 
 PathSamples ReadPathCsv(const std::string& file) {
+  // A device, a FIFO or a huge file would read without end or fill the memory: refused before reading.
+  std::error_code ec;
+  if (!std::filesystem::is_regular_file(file, ec)) throw ConfigError("path file '" + file + "': not a regular file");
+  const std::uintmax_t size = std::filesystem::file_size(file, ec);
+  if (ec) throw ConfigError("path file '" + file + "': cannot be read");
+  if (size > kMaxPathFileBytes)
+    throw ConfigError("path file '" + file + "' is " + std::to_string(size) + " bytes; a path file may hold at most " +
+                      std::to_string(kMaxPathFileBytes) + " (decimate the log)");
   std::ifstream in(file);
   if (!in) throw ConfigError("path file '" + file + "': cannot be read");
   const std::array<std::string, 5> known = {"time_s", "x_m", "y_m", "z_m", "yaw_rad"};

@@ -6,10 +6,12 @@
 #include <fstream>
 #include <nlohmann/json.hpp>
 #include <string>
+#include <utility>
 
 #include "helitrack/control/trajectories/orbit.hpp"
 #include "helitrack/io/config_reader.hpp"
 #include "helitrack/io/scenario_io.hpp"
+#include "helitrack/io/path_csv.hpp"
 #include "test_util.hpp"
 
 namespace helitrack {
@@ -112,6 +114,24 @@ TEST(TrajectoryConfig, BadPathFilesExitTwoNamingTheRowAndColumn) {
     EXPECT_NE(r.output.find(c.expected), std::string::npos) << c.name << ": " << r.output;
     EXPECT_NE(r.output.find("trajectory.path"), std::string::npos) << c.name << ": " << r.output;
     EXPECT_FALSE(std::filesystem::exists(dir.path() / "out")) << c.name;
+  }
+}
+
+TEST(TrajectoryConfig, APathThatIsNotARegularFileOrTooLargeIsRefusedBeforeReading) {
+  // /dev/zero would read without end; a file beyond the limit (sparse: no disk used) would fill the memory.
+  const test::ScratchDir dir("csv_bounds");
+  const std::filesystem::path big = dir.path() / "big.csv";
+  { std::ofstream(big) << "time_s,x_m,y_m,z_m\n"; }
+  std::filesystem::resize_file(big, io::kMaxPathFileBytes + 1);
+  for (const auto& [path, expected] :
+       {std::pair<std::string, std::string>{"/dev/zero", "not a regular file"},
+        std::pair<std::string, std::string>{big.string(), "bytes; a path file may hold at most"}}) {
+    const std::string scenario = dir.Write("s.yaml", Scenario("{type: file, path: " + path + "}"));
+    const test::CommandResult r =
+        test::RunCommand(kCli + " run " + scenario + " --out " + (dir.path() / "out").string());
+    EXPECT_EQ(r.exit_code, 2) << path << ": " << r.output;
+    EXPECT_NE(r.output.find(expected), std::string::npos) << path << ": " << r.output;
+    EXPECT_FALSE(std::filesystem::exists(dir.path() / "out")) << path;
   }
 }
 

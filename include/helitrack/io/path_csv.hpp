@@ -2,13 +2,18 @@
 // A path file for the `file` trajectory: CSV with a header naming the columns, `time_s,x_m,y_m,z_m[,yaw_rad]` in
 // any order (NED, SI; lines starting with '#' are comments). Times strictly increasing, every value finite, at
 // least 4 rows (the natural septic spline needs them).
+#include <cstdint>
 #include <string>
 
 #include "helitrack/control/trajectories/sampled_path.hpp"
 
 namespace helitrack::io {
 
-/// Reads and checks the file. Throws ConfigError naming the file, the line and the column of the first problem.
+/// The largest path file read [bytes]: 32 MiB, about half a million rows at a millisecond (a flight of 8 minutes
+/// logged at 1 kHz); a larger log is decimated before use. Bounds the memory and the spline's construction.
+inline constexpr std::uintmax_t kMaxPathFileBytes = std::uintmax_t{32} << 20;
+
+/// Reads and checks the file (a regular file of at most kMaxPathFileBytes). Throws ConfigError naming the file, the line and the column of the first problem.
 PathSamples ReadPathCsv(const std::string& file);
 
 }  // namespace helitrack::io
