@@ -12,6 +12,7 @@
 #include "commands.hpp"
 #include "helitrack/io/config_reader.hpp"
 #include "helitrack/io/results_io.hpp"
+#include "helitrack/io/scenario_io.hpp"
 
 namespace helitrack::app {
 
@@ -53,8 +54,10 @@ int RunCli(int argc, char** argv) {
   TrimCliOptions trim;
   CLI::App* trim_cmd =
       app.add_subcommand("trim", "Solve the hover trim (zero velocity) and print T_M, T_T, a, b, phi, theta");
+  std::vector<std::string> force_models;
+  for (const auto& [name, model] : io::ForceModelNames()) force_models.push_back(name);
   trim_cmd->add_option("--fidelity", trim.fidelity, "Force model: paper (eq 10) or full (eq 9)")
-      ->check(CLI::IsMember({"paper", "full"}))
+      ->check(CLI::IsMember(force_models))
       ->capture_default_str();
   trim_cmd->add_option("--vehicle", trim.vehicle_file, "Vehicle YAML file (default: the paper's X-Cell 60 values)");
   trim_cmd->add_flag("--json", trim.json, "Print one JSON object with the keys T_M, T_T, a, b, phi, theta");

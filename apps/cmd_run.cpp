@@ -6,7 +6,7 @@
 #include <vector>
 
 #include "commands.hpp"
-#include "feasibility.hpp"
+#include "helitrack/study/feasibility.hpp"
 #include "notes.hpp"
 #include "helitrack/io/results_io.hpp"
 #include "helitrack/io/scenario_io.hpp"
@@ -54,14 +54,14 @@ int RunScenario(const RunCliOptions& o) {
   const std::filesystem::path out =
       o.out_dir.empty() ? std::filesystem::path("results") / scenario.name : std::filesystem::path(o.out_dir);
   if (!o.allow_large_work) io::CheckWorkLimits(scenario);
-  const FeasibilityReport feasibility = CheckScenarioFeasibility(scenario, o.allow_infeasible);
+  const FeasibilityReport feasibility = study::CheckScenarioFeasibility(scenario, o.allow_infeasible);
   // The output folder is checked and locked before flying: a bad --out costs no flight.
   io::StagedResultDirectory staged(out, "run", scenario.input_files);
   // Streamed: memory stays flat. The estimator columns when sensing is active.
   io::TimeseriesCsvWriter timeseries(staged.path() / "timeseries.csv", scenario.simulation.sensing.Active());
   StreamedFlight flight = FlyStreaming(scenario, &timeseries);
   timeseries.Close();
-  flight.summary["reference_feasibility"] = FeasibilityToJson(feasibility);
+  flight.summary["reference_feasibility"] = study::FeasibilityToJson(feasibility);
   io::WriteTextFile(staged.path() / "summary.json", flight.summary.dump(2) + "\n");
   staged.Commit();
   const SimulationResult& result = flight.result;

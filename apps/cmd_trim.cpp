@@ -5,6 +5,7 @@
 #include <string>
 
 #include "commands.hpp"
+#include "helitrack/io/scenario_io.hpp"
 #include "helitrack/io/vehicle_io.hpp"
 #include "helitrack/model/trim.hpp"
 
@@ -13,7 +14,9 @@ namespace helitrack::app {
 int RunTrim(const TrimCliOptions& o) {
   const HelicopterParameters params = o.vehicle_file.empty() ? HelicopterParameters{}
                                                               : io::LoadVehicleFile(o.vehicle_file);
-  const ForceModel model = o.fidelity == "full" ? ForceModel::kFull : ForceModel::kPaper;
+  ForceModel model = ForceModel::kPaper;  // the CLI checked the name against the same table
+  for (const auto& [name, value] : io::ForceModelNames())
+    if (name == o.fidelity) model = value;
   const HoverTrim trim = SolveHoverTrim(params, model);
   if (!trim.converged) {
     fmt::print(stderr, "helitrack: error: hover trim did not converge (residual {:.3e})\n", trim.residual_norm);

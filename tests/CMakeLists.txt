@@ -45,7 +45,9 @@ add_test(NAME install_and_consume
 # The figure tools of tools/ on small result folders the program writes (Debian's python3-matplotlib, which is
 # installed for the system interpreter).
 find_program(HELITRACK_SYSTEM_PYTHON NAMES python3 PATHS /usr/bin NO_DEFAULT_PATH)
-if(HELITRACK_SYSTEM_PYTHON)
+# Not in the sanitizer build: the Python tools are the same there, and the CLI paths they drive are the sanitized
+# CLI tests' (it keeps CI's sanitizer phase shorter).
+if(HELITRACK_SYSTEM_PYTHON AND NOT HELITRACK_SANITIZE)
   add_test(NAME python_plot_tools
            COMMAND ${HELITRACK_SYSTEM_PYTHON} ${CMAKE_CURRENT_SOURCE_DIR}/tools/test_plot_tools.py
                    $<TARGET_FILE:helitrack_cli>)
@@ -68,7 +70,7 @@ endif()
 
 # The figure scripts (tools/*.py) against small results, with the system interpreter that has matplotlib and pytest.
 find_program(HELITRACK_SYSTEM_PYTHON NAMES python3 PATHS /usr/bin NO_DEFAULT_PATH)
-if(HELITRACK_SYSTEM_PYTHON)
+if(HELITRACK_SYSTEM_PYTHON AND NOT HELITRACK_SANITIZE)
   add_test(NAME plot_suite_py COMMAND ${HELITRACK_SYSTEM_PYTHON} -m pytest -q ${CMAKE_CURRENT_SOURCE_DIR}/tools/test_plot_suite.py
            WORKING_DIRECTORY ${PROJECT_SOURCE_DIR})
 endif()

@@ -11,6 +11,13 @@
 #include "helitrack/math/validation.hpp"
 
 namespace helitrack::io {
+
+const std::vector<std::pair<std::string, ForceModel>>& ForceModelNames() {
+  static const std::vector<std::pair<std::string, ForceModel>> names = {{"paper", ForceModel::kPaper},
+                                                                        {"full", ForceModel::kFull}};
+  return names;
+}
+
 namespace {
 
 namespace fs = std::filesystem;
@@ -18,8 +25,7 @@ namespace fs = std::filesystem;
 // The plant's and the wind's options as the file names them: one table of (name, value) per option, read by
 // ConfigReader::ReadEnum, whose message for any other name is the one of the kind tables (OneOfMessage). An option
 // selects a value inside one model, with no settings or factory of its own, so a name table is its whole row.
-const std::vector<std::pair<std::string, ForceModel>> kForceModels = {{"paper", ForceModel::kPaper},
-                                                                      {"full", ForceModel::kFull}};
+const std::vector<std::pair<std::string, ForceModel>>& kForceModels = ForceModelNames();
 const std::vector<std::pair<std::string, WindEntry>> kWindEntries = {{"kinematic", WindEntry::kKinematic},
                                                                       {"drag", WindEntry::kDrag}};
 // `none` switches the turbulence off.

@@ -30,8 +30,8 @@ namespace helitrack {
 namespace {
 
 namespace fs = std::filesystem;
-const std::string kCli = HELITRACK_CLI;
-const std::string kPaperScenario = test::SourcePath("config/paper_helix.yaml");
+using test::kCli;
+using test::kPaperScenario;
 
 using test::ReadFile;
 

@@ -25,10 +25,10 @@ namespace helitrack {
 namespace {
 
 namespace fs = std::filesystem;
-const std::string kCli = HELITRACK_CLI;
-const std::string kPaperScenario = test::SourcePath("config/paper_helix.yaml");
-const std::string kTunedController = test::SourcePath("config/controllers/mpc_backstepping_tuned.yaml");
-const std::string kPidController = test::SourcePath("config/controllers/cascaded_pid.yaml");
+using test::kCli;
+using test::kPaperScenario;
+using test::kPidController;
+using test::kTunedController;
 
 // docs/robustness.md's ranges on short flights (the gust at 2 s, 6 s of flight): what is checked is bookkeeping.
 const std::string kStudy = " robustness " + kPaperScenario +

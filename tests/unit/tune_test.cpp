@@ -27,9 +27,9 @@ namespace {
 
 namespace fs = std::filesystem;
 
-const std::string kCli = test::CliPath();
-const std::string kPaperScenario = test::SourcePath("config/paper_helix.yaml");
-const std::string kPaperController = test::SourcePath("config/controllers/mpc_backstepping_paper.yaml");
+using test::kCli;
+using test::kPaperController;
+using test::kPaperScenario;
 
 // ---- The optimiser on known minima (the code path of RunTune: Minimise on the unit cube).
 

@@ -7,6 +7,7 @@
 #include <memory>
 #include <nlohmann/json.hpp>
 #include <string>
+#include <utility>
 #include <vector>
 
 #include "helitrack/control/controller.hpp"
@@ -44,6 +45,9 @@ struct Scenario {
 /// whole controller section, and the settings the scenario wrote beside its own controller file go with that
 /// controller (Scenario::notes names them). Every other override, `controller.KEY=VALUE` included, then applies to
 /// the controller flown, in the order given.
+/// The force models by the name the files (plant.fidelity) and `helitrack trim --fidelity` give them.
+const std::vector<std::pair<std::string, ForceModel>>& ForceModelNames();
+
 struct ScenarioLoadOptions {
   std::vector<std::string> overrides;   ///< "KEY=VALUE" assignments, applied after the files
   std::string controller_file;          ///< if set (a path from the working directory), replaces the controller section
