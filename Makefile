@@ -42,14 +42,17 @@ bench: build
 	  --benchmark_repetitions=5 --benchmark_report_aggregates_only=true
 	@echo "benchmark results: $(BUILD_DIR)/bench/results.json"
 
-# The sanitizer build: -O1 (what ASan recommends; faster to compile than -O2), line tables only (-g1: stack traces
-# with file:line, a fraction of full debug info), and without NDEBUG so that Eigen's index and size assertions are
-# checked too. Warnings are errors in the release build only: GCC's flow-sensitive warnings (maybe-uninitialized and
-# the like) change with the optimisation level, and -O1 reports false positives that -O3 does not.
+# The sanitizer build: Clang (Debian's clang-14, also the fuzzing compiler), -O1 (what ASan recommends), line tables
+# only (-g1: stack traces with file:line), and without NDEBUG so that Eigen's index and size assertions are checked
+# too. Clang, because it compiles this code with ASan and UBSan about 1.6 times faster than GCC (CI's time budget;
+# docs/testing.md), and because a second compiler's warnings find what GCC's miss; they are errors here as in the
+# release build (Clang's warnings do not depend on the optimisation level, unlike GCC's maybe-uninitialized).
+SANITIZE_CXX   ?= clang++-14
 SANITIZE_FLAGS ?= -O1 -g1
 test-sanitize: deps
-	@cmake -S . -B $(SANITIZE_DIR) -G Ninja -DCMAKE_BUILD_TYPE=Sanitize -DCMAKE_CXX_FLAGS_SANITIZE="$(SANITIZE_FLAGS)" \
-	  -DHELITRACK_SANITIZE=ON -DHELITRACK_BUILD_BENCH=OFF -DHELITRACK_WERROR=OFF $(LAUNCHER) > /dev/null
+	@cmake -S . -B $(SANITIZE_DIR) -G Ninja -DCMAKE_CXX_COMPILER=$(SANITIZE_CXX) -DCMAKE_BUILD_TYPE=Sanitize \
+	  -DCMAKE_CXX_FLAGS_SANITIZE="$(SANITIZE_FLAGS)" -DHELITRACK_SANITIZE=ON -DHELITRACK_BUILD_BENCH=OFF \
+	  -DHELITRACK_WERROR=$(WERROR) $(LAUNCHER) > /dev/null
 	@cmake --build $(SANITIZE_DIR) -j $(JOBS)
 	@cd $(SANITIZE_DIR) && ASAN_OPTIONS=detect_leaks=1:abort_on_error=1 UBSAN_OPTIONS=print_stacktrace=1 \
 	  ctest --output-on-failure -j $(JOBS)

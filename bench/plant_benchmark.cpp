@@ -59,5 +59,33 @@ void BM_PaperScenario(benchmark::State& state) {
 }
 BENCHMARK(BM_PaperScenario)->Unit(benchmark::kMillisecond);
 
+// The paper scenario flown on estimated state (config/paper_helix_rtk.yaml: the rtk sensors and the error-state EKF
+// between plant and controller) against the same scenario on perfect feedback, in the same run; arg 0 the tuned
+// MPC + backstepping, arg 1 the cascaded PID; arg 2 (sensing) 0 perfect, 1 rtk. `real_time_factor` = simulated
+// seconds per wall second (docs/sensing.md, "Speed"). No samples kept, as in a study.
+void BM_PaperScenarioSensing(benchmark::State& state) {
+  const std::string config = std::string(HELITRACK_SOURCE_DIR) + "/config/";
+  const char* controllers[] = {"controllers/mpc_backstepping_tuned.yaml", "controllers/cascaded_pid.yaml"};
+  io::ScenarioLoadOptions load;
+  load.controller_file = config + controllers[state.range(0)];
+  const io::Scenario scenario =
+      io::LoadScenario(config + (state.range(1) == 0 ? "paper_helix.yaml" : "paper_helix_rtk.yaml"), load);
+  const auto trajectory = io::MakeTrajectory(scenario.trajectory);
+  const auto controller = io::MakeController(scenario.vehicle, scenario.controller);
+  SimulateOptions options;
+  options.keep_samples = false;
+  for (auto _ : state) {
+    SimulationResult r = Simulate(scenario.vehicle, scenario.simulation, *trajectory, *controller, options);
+    benchmark::DoNotOptimize(r.failed);
+    if (r.failed) state.SkipWithError("the scenario failed");
+  }
+  state.counters["real_time_factor"] = benchmark::Counter(
+      scenario.simulation.duration_s * static_cast<double>(state.iterations()), benchmark::Counter::kIsRate);
+}
+BENCHMARK(BM_PaperScenarioSensing)
+    ->ArgsProduct({{0, 1}, {0, 1}})
+    ->ArgNames({"pid", "rtk"})
+    ->Unit(benchmark::kMillisecond);
+
 }  // namespace
 }  // namespace helitrack

@@ -29,7 +29,8 @@ if(HELITRACK_ALLOC_TESTS)
 endif()
 
 # An outside project finds the installed package with find_package(helitrack) and links helitrack::helitrack.
-# In the sanitizer build the installed library is instrumented, so the consumer is built with the same flags.
+# In the sanitizer build the installed library is instrumented, so the consumer is built with the same compiler and
+# flags (the sanitizer runtimes of Clang and GCC do not mix).
 set(HELITRACK_CONSUMER_FLAGS "")
 if(HELITRACK_SANITIZE)
   set(HELITRACK_CONSUMER_FLAGS "-fsanitize=address,undefined -fno-omit-frame-pointer")
@@ -37,6 +38,7 @@ endif()
 add_test(NAME install_and_consume
          COMMAND ${CMAKE_COMMAND}
                  -DBUILD_DIR=${PROJECT_BINARY_DIR}
+                 -DCONSUMER_CXX=${CMAKE_CXX_COMPILER}
                  "-DCONSUMER_FLAGS=${HELITRACK_CONSUMER_FLAGS}"
                  -DSOURCE_DIR=${CMAKE_CURRENT_SOURCE_DIR}/consumer
                  -DWORK_DIR=${PROJECT_BINARY_DIR}/consumer_check

@@ -27,8 +27,8 @@ flights = [
 ]
 print("| scenario | sensing | controller | RMS error last 10 s [m] | max error after gust [m] | inputs in limits |"
       " est. position RMS N/E/D [mm] | last 10 s [mm] | raw GNSS RMS N/E/D [mm] | est. velocity RMS [mm/s] | est. attitude RMS [mrad] |"
-      " GNSS pos. rejected | real-time factor |")
-print("|---|---|---|---|---|---|---|---|---|---|---|---|---|")
+      " GNSS pos./vel. rejected | resets | IMU samples clipped |")
+print("|---|---|---|---|---|---|---|---|---|---|---|---|---|---|")
 for scenario, sensing, path, extra in flights:
     for name, controller in controllers:
         run_dir = os.path.join(out, f"{scenario}_{sensing}_{name}")
@@ -48,10 +48,10 @@ for scenario, sensing, path, extra in flights:
                     "/".join(f"{1e3 * v:.1f}" for v in e["position_rms_last10s_ned_m"]),
                     "/".join(f"{1e3 * v:.1f}" for v in e["raw_gnss_position_rms_ned_m"]),
                     f"{1e3 * e['velocity_rms_mps']:.1f}", f"{1e3 * e['attitude_rms_rad']:.2f}",
-                    str(e["gnss_position_rejected"])]
+                    f"{e['gnss_position_rejected']}/{e['gnss_velocity_rejected']}", str(e["resets"]),
+                    str(e["imu_clipped"])]
         else:
-            row += ["-"] * 6
-        row.append(f"{summary['timing']['realtime_factor']:.0f}")
+            row += ["-"] * 8
         if m["failed"]:
             row[3] += " (failed)"
         print("| " + " | ".join(row) + " |", flush=True)

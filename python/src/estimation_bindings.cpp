@@ -29,6 +29,8 @@ void BindEstimation(py::module_& m) {
   DefVector(imu, "gyro_radps", &ImuSample::gyro_radps, "angular rate, body axes, shape (3,) [rad/s]");
   DefVector(imu, "accel_mps2", &ImuSample::accel_mps2,
             "specific force f = a - g, body axes, shape (3,) [m/s^2] (level at rest: (0, 0, -g))");
+  imu.def_readwrite("gyro_clipped", &ImuSample::gyro_clipped, "axes at full scale, 3 bools")
+      .def_readwrite("accel_clipped", &ImuSample::accel_clipped, "axes at full scale, 3 bools");
 
   py::class_<GnssSample> gnss(m, "GnssSample", "One GNSS solution, stamped with its time of validity.");
   gnss.def(py::init([](double t, py::handle p, py::handle v) {
@@ -67,7 +69,8 @@ void BindEstimation(py::module_& m) {
       .def_readonly("baro_fused", &EstimatorCounters::baro_fused)
       .def_readonly("baro_rejected", &EstimatorCounters::baro_rejected)
       .def_readonly("late_dropped", &EstimatorCounters::late_dropped, "older than the fusion horizon on arrival")
-      .def_readonly("resets", &EstimatorCounters::resets, "position/velocity reset to GNSS after persistent rejection");
+      .def_readonly("resets", &EstimatorCounters::resets, "position/velocity reset to GNSS after persistent rejection")
+      .def_readonly("imu_clipped", &EstimatorCounters::imu_clipped, "IMU samples with an axis at full scale");
 
   py::class_<EstimatorOutput> out(m, "EstimatorOutput", "An estimator's output at the latest IMU sample.");
   out.def(py::init<>())

@@ -14,8 +14,6 @@ namespace {
 using Vec16 = Eigen::Matrix<double, ErrorStateEkf::kErrorStates, 1>;
 using Mat16x3 = Eigen::Matrix<double, ErrorStateEkf::kErrorStates, 3>;
 using Mat16x1 = Eigen::Matrix<double, ErrorStateEkf::kErrorStates, 1>;
-constexpr int kP = ErrorStateEkf::kP, kV = ErrorStateEkf::kV, kTheta = ErrorStateEkf::kTheta,
-              kBa = ErrorStateEkf::kBa, kBg = ErrorStateEkf::kBg, kBaro = ErrorStateEkf::kBaro;
 
 /// Exp of a rotation vector as a unit quaternion.
 Eigen::Quaterniond QuaternionExp(const Vec3& rotation_vector) {
@@ -50,6 +48,8 @@ std::span<const ScalarField<ErrorStateEkfSettings>> ErrorStateEkfScalarFields() 
       {"gyro_bias_random_walk_radps_rts", &S::gyro_bias_random_walk_radps_rts, false},
       {"accel_bias_random_walk_mps2_rts", &S::accel_bias_random_walk_mps2_rts, false},
       {"accel_bias_initial_sigma_mps2", &S::accel_bias_initial_sigma_mps2, false},
+      {"accel_clip_sigma_mps2", &S::accel_clip_sigma_mps2, false},
+      {"gyro_clip_sigma_radps", &S::gyro_clip_sigma_radps, false},
       {"magnetometer_sigma_t", &S::magnetometer_sigma_t, false},
       {"yaw_sigma_rad", &S::yaw_sigma_rad, false},
       {"baro_sigma_m", &S::baro_sigma_m, false},
@@ -192,6 +192,12 @@ void ErrorStateEkf::FeedImu(const ImuSample& sample) noexcept {
     return;
   }
   if (status_ == EstimatorStatus::kFault) return;
+  for (int i = 0; i < 3; ++i) {
+    if (sample.accel_clipped[i] || sample.gyro_clipped[i]) {
+      ++counters_.imu_clipped;
+      break;
+    }
+  }
   const ImuSample previous = imu_.Back();
   imu_.Push(sample);  // never full: the filter below keeps at most horizon_samples_ + 1 <= capacity - 1
   PropagateNominal(previous, sample, settings_.gravity_mps2, &output_state_);
@@ -371,6 +377,19 @@ void ErrorStateEkf::PropagateCovariance(const NavigationState& x, const ImuSampl
     p(kBg + i, kBg + i) += qbg;
   }
   p(kBaro, kBaro) += settings_.baro_drift_random_walk_mrts * settings_.baro_drift_random_walk_mrts * dt;
+  // Clipped axes: the specific force or rate beyond the range is missing from the step's increment. Its variance,
+  // (sigma_clip dt)^2 along body axis i, is R e_i e_i^T R^T (sigma_clip dt)^2 in NED (a velocity or attitude error;
+  // the cross-covariances follow at the next steps). Only on the rare clipped step, so the common step stays cheap.
+  for (int i = 0; i < 3; ++i) {
+    if (s0.accel_clipped[i] || s1.accel_clipped[i]) {
+      const double sd = settings_.accel_clip_sigma_mps2 * dt;
+      p.block<3, 3>(kV, kV).noalias() += (sd * sd) * r.col(i) * r.col(i).transpose();
+    }
+    if (s0.gyro_clipped[i] || s1.gyro_clipped[i]) {
+      const double sd = settings_.gyro_clip_sigma_radps * dt;
+      p.block<3, 3>(kTheta, kTheta).noalias() += (sd * sd) * r.col(i) * r.col(i).transpose();
+    }
+  }
 }
 
 // ---------------------------------------------------------------------------------------------------------------

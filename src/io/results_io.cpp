@@ -219,7 +219,8 @@ nlohmann::json MetricsToJson(const RunMetrics& m) {
         {"baro_fused", c.baro_fused},
         {"baro_rejected", c.baro_rejected},
         {"late_dropped", c.late_dropped},
-        {"resets", c.resets}};
+        {"resets", c.resets},
+        {"imu_clipped", c.imu_clipped}};
   }
   return j;
 }
@@ -320,6 +321,7 @@ RunMetrics MetricsFromJson(const nlohmann::json& j) {
     c.baro_rejected = CountAt(ej, "baro_rejected", w);
     c.late_dropped = CountAt(ej, "late_dropped", w);
     c.resets = CountAt(ej, "resets", w);
+    c.imu_clipped = CountAt(ej, "imu_clipped", w);
     m.estimation = e;
   }
   // A metric added to MetricsToJson must be read here too, or a resumed study would lose it.

@@ -23,6 +23,8 @@ ErrorStateEkfSettings EkfSettingsFromSensors(const SensorSettings& s, double gra
   f.gyro_bias_random_walk_radps_rts = s.imu.gyro_bias_random_walk_radps_rts;
   f.accel_bias_random_walk_mps2_rts = s.imu.accel_bias_random_walk_mps2_rts;
   f.accel_bias_initial_sigma_mps2 = s.imu.accel_bias_turn_on_sigma_mps2;
+  f.accel_clip_sigma_mps2 = s.imu.accel_range_mps2;  // zero range: no clipping
+  f.gyro_clip_sigma_radps = s.imu.gyro_range_radps;
   f.gnss_position_sigma_m = s.gnss.position_sigma_m;
   f.gnss_velocity_sigma_mps = s.gnss.velocity_sigma_mps;
   f.heading = s.heading.type == HeadingSensorType::kMagnetometer ? HeadingAiding::kMagnetometer

@@ -11,6 +11,7 @@ namespace {
 
 double Quantise(double value, double step) { return step > 0.0 ? step * std::round(value / step) : value; }
 double Saturate(double value, double range) { return range > 0.0 ? std::clamp(value, -range, range) : value; }
+bool AtFullScale(double value, double range) { return range > 0.0 && std::abs(value) >= range; }
 
 }  // namespace
 
@@ -152,6 +153,8 @@ ImuSample ImuSensor::Sample(double time_s, const ImuTruth& truth) noexcept {
   s.gyro_radps += gyro_bias_ + gyro_noise;
   s.accel_mps2 += accel_bias_ + accel_noise;
   for (int i = 0; i < 3; ++i) {
+    s.gyro_clipped[i] = AtFullScale(s.gyro_radps[i], settings_.gyro_range_radps);
+    s.accel_clipped[i] = AtFullScale(s.accel_mps2[i], settings_.accel_range_mps2);
     s.gyro_radps[i] = Quantise(Saturate(s.gyro_radps[i], settings_.gyro_range_radps), settings_.gyro_resolution_radps);
     s.accel_mps2[i] =
         Quantise(Saturate(s.accel_mps2[i], settings_.accel_range_mps2), settings_.accel_resolution_mps2);

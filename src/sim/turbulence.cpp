@@ -64,9 +64,13 @@ void DrydenTurbulence::Reset(std::uint64_t seed) {
   coefficients_ = Coefficients{};
   if (options_.start_stationary) {
     // The normalised states have unit stationary covariance: draw them from N(0, I).
+    // One draw per statement (a call's arguments are evaluated in an unspecified order, which would make the
+    // turbulence depend on the compiler); the second component first, as GCC drew them before.
     u_state_ = normal_(rng_);
-    v_state_ = Vec2(normal_(rng_), normal_(rng_));
-    w_state_ = Vec2(normal_(rng_), normal_(rng_));
+    v_state_.y() = normal_(rng_);
+    v_state_.x() = normal_(rng_);
+    w_state_.y() = normal_(rng_);
+    w_state_.x() = normal_(rng_);
   } else {
     u_state_ = 0.0;
     v_state_ = Vec2::Zero();

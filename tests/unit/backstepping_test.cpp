@@ -102,7 +102,7 @@ double W2Oracle(const HelicopterParameters& p, const BacksteppingSettings& s, co
 
 Vec3 RandomInitialAttitude(std::mt19937_64& rng) {
   std::uniform_real_distribution<double> tilt(-0.5, 0.5), yaw(-kPi, kPi);
-  return Vec3(tilt(rng), tilt(rng), yaw(rng));
+  return test::DrawLastFirst<Vec3>([&](int i) { return i < 2 ? tilt(rng) : yaw(rng); });
 }
 
 // ---------------------------------------------------------------------------------------------------------------
@@ -205,9 +205,9 @@ TEST(BacksteppingLyapunov, W2DerivativeAlongTheRigidBodyIsMinusAlphaErrorKError)
     const BacksteppingAttitude controller(p, s);
     for (int i = 0; i < 500; ++i) {
       PlantState x;
-      x.euler_rad = Vec3(tilt(rng), tilt(rng), yaw(rng));
+      x.euler_rad = test::DrawLastFirst<Vec3>([&](int i) { return i < 2 ? tilt(rng) : yaw(rng); });
       x.omega_body_radps = test::RandomVec3(rng, -2.0, 2.0);
-      const Vec3 eta_d(tilt(rng), tilt(rng), yaw(rng));
+      const Vec3 eta_d = test::DrawLastFirst<Vec3>([&](int i) { return i < 2 ? tilt(rng) : yaw(rng); });
       const Vec3 eta_d_dot = c.moving_reference ? test::RandomVec3(rng, -1.0, 1.0) : Vec3::Zero();
       const Vec3 eta_d_ddot = c.moving_reference ? test::RandomVec3(rng, -3.0, 3.0) : Vec3::Zero();
       // Keep away from the yaw wrap, where e (and so W2) is discontinuous.

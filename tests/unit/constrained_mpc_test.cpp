@@ -215,13 +215,15 @@ TEST_P(ConstrainedMpcTilt, SubsystemQpsMatchOraclesAndSatisfyKktAtRandomStates) 
       ReferenceSample ref;
       ref.position_ned_m = test::RandomVec3(rng, -5.0, 5.0);
       ref.velocity_ned_mps = test::RandomVec3(rng, -2.0, 2.0);
-      ref.acceleration_ned_mps2 = Vec3(4.0 * u(rng), 4.0 * u(rng), 8.0 * u(rng));
+      ref.acceleration_ned_mps2 = test::DrawLastFirst<Vec3>([&](int i) { return Vec3(4.0, 4.0, 8.0)[i] * u(rng); });
       ref.yaw_rad = u(rng);
       TranslationalMeasurement meas;
       // Height errors up to 15 m / 10 m/s so that T_M bounds (0 and 2.5 m g) bind in a good share of the states.
-      meas.position_ned_m = ref.position_ned_m + Vec3(3.0 * u(rng), 3.0 * u(rng), 15.0 * u(rng));
-      meas.velocity_ned_mps = ref.velocity_ned_mps + Vec3(3.0 * u(rng), 3.0 * u(rng), 10.0 * u(rng));
-      meas.euler_rad = Vec3(0.3 * u(rng), 0.3 * u(rng), u(rng));
+      meas.position_ned_m =
+          ref.position_ned_m + test::DrawLastFirst<Vec3>([&](int i) { return Vec3(3.0, 3.0, 15.0)[i] * u(rng); });
+      meas.velocity_ned_mps =
+          ref.velocity_ned_mps + test::DrawLastFirst<Vec3>([&](int i) { return Vec3(3.0, 3.0, 10.0)[i] * u(rng); });
+      meas.euler_rad = test::DrawLastFirst<Vec3>([&](int i) { return Vec3(0.3, 0.3, 1.0)[i] * u(rng); });
       OuterLoopCommand cmd;
       const ControlStatus status = mpc.Update(meas, ref, &cmd);
       ASSERT_TRUE(IsUsable(status)) << ToString(status);

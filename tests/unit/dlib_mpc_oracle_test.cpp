@@ -15,6 +15,7 @@
 #include "helitrack/control/prediction_model.hpp"
 #include "helitrack/model/parameters.hpp"
 #include "support/dlib_bridge.hpp"
+#include "test_util.hpp"
 
 namespace helitrack {
 namespace {
@@ -73,7 +74,7 @@ TEST(DlibMpcOracle, FirstMoveOfHorizontalSubsystemEqualsDlibMpcAtSeededStatesAnd
   for (int trial = 0; trial < kStates; ++trial) {
     // Hover thrust first, then thrusts around it (the fast path's scale).
     const double thrust = params.WeightN() * (trial == 0 ? 1.0 : thrust_factor(rng));
-    const Eigen::Vector4d x(position(rng), velocity(rng), position(rng), velocity(rng));
+    const auto x = test::DrawLastFirst<Eigen::Vector4d>([&](int i) { return i % 2 == 0 ? position(rng) : velocity(rng); });
     const Eigen::Matrix<double, 4, 2> b = HorizontalErrorInputMatrix(kSampleTimeS, params.mass_kg, thrust);
 
     const Eigen::Vector2d oracle = DlibFirstMove(b, x);

@@ -4,6 +4,7 @@
 #include <gtest/gtest.h>
 
 #include <Eigen/Cholesky>
+#include <algorithm>
 #include <cmath>
 #include <functional>
 #include <vector>
@@ -60,6 +61,8 @@ struct RunOptions {
   std::function<bool(GnssSample*)> corrupt_gnss;
   /// Called after every IMU sample once aligned.
   std::function<void(ErrorStateEkf&, double)> observe;
+  /// Alters the truth at time t before the sensors sample it (e.g. a velocity step).
+  std::function<void(double, test::RigidBodyTruth*)> alter_truth;
 };
 
 // Flies the analytic flight: at rest for the alignment, then moving from t = 0; sensors on their grids (multiples of
@@ -84,7 +87,8 @@ void FlyFilter(const RunOptions& o, const test::AnalyticFlight& flight = test::A
   const long baro_every = std::lround(1.0 / (s.baro.rate_hz * kImuPeriodS));
   for (long k = start; k <= end; ++k) {
     const double t = k * kImuPeriodS;
-    const test::RigidBodyTruth truth = flight.At(t);
+    test::RigidBodyTruth truth = flight.At(t);
+    if (o.alter_truth) o.alter_truth(t, &truth);
     if (k % gnss_every == 0) gnss.Sample(t, truth.position_ned_m, truth.velocity_ned_mps);
     GnssSample g;
     while (gnss.PopArrived(t, &g)) {
@@ -189,6 +193,63 @@ TEST(ErrorStateEkf, MonteCarloNeesAndNisInsideTheir95PercentIntervals) {
   EXPECT_LT(nis_position_sum, ChiSquareQuantile(0.975, 3.0 * m));
   EXPECT_GT(nis_velocity_sum, ChiSquareQuantile(0.025, 3.0 * m));
   EXPECT_LT(nis_velocity_sum, ChiSquareQuantile(0.975, 3.0 * m));
+}
+
+// The attitude ANEES of the 20 mg turn-on accelerometer bias is above its interval for the first seconds
+// (MonteCarloNeesAndNisInsideTheir95PercentIntervals checks from 8 s). The cause is the linearisation, not the
+// alignment's covariance: at rest the bias tilts the aligned attitude by ~1 deg and, through the magnetic dip, the
+// heading by ~2 deg; the magnetometer's 15 nT (6e-4 rad of heading) is then finer than the second-order term of
+// the heading's dependence on that tilt (~1e-3 rad), fused 50 times a second as if independent, and the bias's
+// separation from the tilt in the first seconds of motion is linearised around the same errors. Without the turn-on
+// bias (the filter still assuming its 20 mg spread) the same filter and flight are consistent from 0.2 s on.
+// Both cases' ANEES are recorded (--gtest_output=xml) for docs/sensing.md.
+std::vector<Vec3> AneesFromAlignment(const SensorSettings& sensors, const std::vector<double>& checks, int runs) {
+  std::vector<Vec3> sum(checks.size(), Vec3::Zero());
+  for (int run = 0; run < runs; ++run) {
+    RunOptions o;
+    o.seed = 2000 + run;
+    o.duration_s = checks.back() + 0.5;  // the filter runs its fusion horizon behind
+    o.sensors = sensors;
+    std::size_t next = 0;
+    o.observe = [&](ErrorStateEkf& ekf, double) {
+      if (next < checks.size() && ekf.filter_time_s() >= checks[next] - 1e-9) {
+        const Errors e = FilterErrors(ekf, test::AnalyticFlight{}, sensors.imu.position_body_m);
+        const auto& p = ekf.covariance();
+        sum[next] += Vec3(Nees(e.position, p.block<3, 3>(0, 0)), Nees(e.velocity, p.block<3, 3>(3, 3)),
+                          Nees(e.attitude, p.block<3, 3>(6, 6))) / runs;
+        ++next;
+      }
+    };
+    FlyFilter(o);
+  }
+  return sum;
+}
+
+TEST(ErrorStateEkf, WithoutATurnOnAccelBiasTheFilterIsConsistentFromAlignment) {
+  constexpr int kRuns = 32;
+  const std::vector<double> checks = {0.2, 0.5, 1.0, 2.0, 3.0, 4.0, 6.0};
+  SensorSettings sensors = RtkSensors();
+  sensors.imu.position_body_m = Vec3(0.1, -0.05, 0.15);
+  SensorSettings no_bias = sensors;
+  no_bias.imu.accel_bias_turn_on_sigma_mps2 = 0.0;
+  const std::vector<Vec3> exact = AneesFromAlignment(no_bias, checks, kRuns);
+  const std::vector<Vec3> biased = AneesFromAlignment(sensors, checks, kRuns);
+  const double low = ChiSquareQuantile(0.025, 3.0 * kRuns) / kRuns;
+  const double high = ChiSquareQuantile(0.975, 3.0 * kRuns) / kRuns;
+  int outside = 0;
+  double biased_attitude_max = 0.0;
+  for (std::size_t i = 0; i < checks.size(); ++i) {
+    for (int j = 0; j < 3; ++j) outside += exact[i][j] < low || exact[i][j] > high;
+    biased_attitude_max = std::max(biased_attitude_max, biased[i].z());
+    const auto text = [](const Vec3& a) {
+      return std::to_string(a.x()) + " " + std::to_string(a.y()) + " " + std::to_string(a.z());
+    };
+    RecordProperty("anees_at_" + std::to_string(checks[i]), "no turn-on bias: " + text(exact[i]) +
+                                                                "; 20 mg: " + text(biased[i]));
+  }
+  EXPECT_LE(outside, 3) << "interval [" << low << ", " << high << "]";  // 21 checks at 95 % each
+  // The transient the bias causes is real (not an artefact of the check): far outside the interval.
+  EXPECT_GT(biased_attitude_max, 3.0 * high);
 }
 
 TEST(ErrorStateEkf, BiasEstimatesConvergeToTheInjectedBiases) {
@@ -330,6 +391,66 @@ TEST(ErrorStateEkf, InvalidSettingsNameTheField) {
   s = ErrorStateEkfSettings{};
   s.fusion_horizon_s = 10.0;
   EXPECT_NE(ValidateErrorStateEkfSettings(s).value_or("").find("fusion_horizon_s"), std::string::npos);
+}
+
+// The paper's gust is kinematic (docs/conventions.md): a step of the ground velocity, which the accelerometer reads
+// as one sample of dv / T, beyond its +-16 g. The sample is clipped and flagged; the filter widens the velocity
+// covariance by what the clipped axes lost, so the next GNSS solutions are fused at once. Without that (clip sigma
+// 0, the filter before) the solutions fail the gate for 2 s until the reset, and the estimate is off meanwhile.
+struct StepOutcome {
+  long clipped = 0, resets = 0, velocity_rejected = 0;
+  double max_position_error_m = 0.0;  ///< output position after the step
+  double settled_position_error_m = 0.0;  ///< the same from 0.5 s after the step on
+};
+
+StepOutcome FlyVelocityStep(double clip_sigma_scale) {
+  constexpr double kStepS = 6.0;
+  const Vec3 step(1.0, 1.0, 0.5);  // the paper's gust
+  const test::AnalyticFlight flight;
+  RunOptions o;
+  o.seed = 4;
+  o.duration_s = 10.0;
+  o.tune_filter = [clip_sigma_scale](ErrorStateEkfSettings* f) { f->accel_clip_sigma_mps2 *= clip_sigma_scale; };
+  o.alter_truth = [&](double t, test::RigidBodyTruth* x) {
+    if (t < kStepS - 1e-9) return;
+    x->position_ned_m += step * (t - kStepS);
+    x->velocity_ned_mps += step;
+    if (t < kStepS + 1e-9) x->acceleration_ned_mps2 += step / kImuPeriodS;  // the step, seen over one period
+  };
+  StepOutcome out;
+  o.observe = [&](ErrorStateEkf& ekf, double t) {
+    EstimatorOutput e;
+    ekf.Output(&e);
+    test::RigidBodyTruth x = flight.At(t);
+    o.alter_truth(t, &x);
+    const double error = (e.measurement.position_ned_m - x.position_ned_m).norm();
+    if (t > kStepS) out.max_position_error_m = std::max(out.max_position_error_m, error);
+    if (t > kStepS + 0.5) out.settled_position_error_m = std::max(out.settled_position_error_m, error);
+    out.clipped = ekf.counters().imu_clipped;
+    out.resets = ekf.counters().resets;
+    out.velocity_rejected = ekf.counters().gnss_velocity_rejected;
+  };
+  FlyFilter(o, flight);
+  return out;
+}
+
+TEST(ErrorStateEkf, AClippedVelocityStepWidensTheCovarianceSoTheNextGnssIsFused) {
+  const StepOutcome widened = FlyVelocityStep(1.0);
+  EXPECT_EQ(widened.clipped, 1);
+  EXPECT_EQ(widened.resets, 0);
+  EXPECT_LE(widened.velocity_rejected, 1);
+  // Until the first solution valid after the step is fused (at most one GNSS period plus the latency, 0.21 s) the
+  // output coasts on the clipped increment: the lost part (up to ~0.6 m/s on the axes beyond 16 g here) times 0.21 s.
+  EXPECT_LT(widened.max_position_error_m, 0.25);
+  EXPECT_LT(widened.settled_position_error_m, 0.05);
+  const StepOutcome ignored = FlyVelocityStep(0.0);
+  EXPECT_EQ(ignored.clipped, 1);
+  EXPECT_GE(ignored.resets, 1);
+  EXPECT_GT(ignored.velocity_rejected, 10);
+  EXPECT_GT(ignored.settled_position_error_m, 0.3);
+  RecordProperty("position_error_m", std::to_string(widened.max_position_error_m) + " max, " +
+                                         std::to_string(widened.settled_position_error_m) + " from 0.5 s (ignored: " +
+                                         std::to_string(ignored.settled_position_error_m) + ")");
 }
 
 TEST(PerfectEstimator, PassesTheTruthThrough) {

@@ -374,7 +374,7 @@ TEST(OuterLoopMpc, ScaledGainPathEqualsTextbookPathThroughUpdate) {
         TranslationalMeasurement meas;
         meas.position_ned_m = test::RandomVec3(rng, -3.0, 3.0);
         meas.velocity_ned_mps = test::RandomVec3(rng, -2.0, 2.0);
-        meas.euler_rad = Vec3(angle(rng), angle(rng), yaw(rng));
+        meas.euler_rad = test::DrawLastFirst<Vec3>([&](int i) { return i < 2 ? angle(rng) : yaw(rng); });
         ReferenceSample ref;
         ref.position_ned_m = test::RandomVec3(rng, -3.0, 3.0);
         ref.velocity_ned_mps = test::RandomVec3(rng, -2.0, 2.0);
@@ -577,7 +577,7 @@ TEST(OuterLoopMpc, TiltAndThrustLimitsHoldAndPreserveTheDirection) {
       TranslationalMeasurement meas;
       meas.position_ned_m = test::RandomVec3(rng, -10.0, 10.0);
       meas.velocity_ned_mps = test::RandomVec3(rng, -4.0, 4.0);
-      meas.euler_rad = Vec3(small(rng), small(rng), yaw(rng));
+      meas.euler_rad = test::DrawLastFirst<Vec3>([&](int i) { return i < 2 ? small(rng) : yaw(rng); });
       ReferenceSample ref;
       ref.acceleration_ned_mps2 = test::RandomVec3(rng, -3.0, 3.0);
       ref.yaw_rad = yaw(rng);
@@ -738,7 +738,9 @@ TEST(OuterLoopMpc, ReferenceGainSourceUsesTheExtrapolatedReferenceThrustVector) 
     meas.position_ned_m = test::RandomVec3(rng, -0.5, 0.5);
     meas.velocity_ned_mps = test::RandomVec3(rng, -0.5, 0.5);
     OuterLoopCommand cmd;
-    ASSERT_EQ(mpc.Update(meas, ref, &cmd), ControlStatus::kOk);
+    ASSERT_EQ(mpc.Update(meas, ref, &cmd), ControlStatus::kOk)
+        << "trial " << trial << ": thrust " << cmd.thrust_main_n << " N, force direction "
+        << cmd.force_direction.transpose();
     // The rule written out: at step i, T_Mr and c_theta_r c_phi_r of m (g e3 - a_r - i dt j_r).
     for (int i = 0; i < 10; ++i) {
       const Vec3 thrust_vector = p.mass_kg * (Vec3(0, 0, p.gravity_mps2) - ref.acceleration_ned_mps2 -

@@ -59,9 +59,9 @@ TEST(PlantFidelity, EveryOptionOffIsThePaperPlantToRoundingAndFreezesTheActuator
       x.euler_rad = test::RandomVec3(rng, -1.0, 1.0);
       x.omega_body_radps = test::RandomVec3(rng, -2.0, 2.0);
       // Arbitrary actuator states: with the options off they must not influence anything.
-      x.flap_rad = Vec2(unit(rng), unit(rng));
-      x.servo_position = Vec4(100.0 * unit(rng), 10.0 * unit(rng), unit(rng), unit(rng));
-      x.servo_rate = Vec4(unit(rng), unit(rng), unit(rng), unit(rng));
+      x.flap_rad = test::DrawLastFirst<Vec2>([&](int) { return unit(rng); });
+      x.servo_position = test::DrawLastFirst<Vec4>([&](int i) { return Vec4(100.0, 10.0, 1.0, 1.0)[i] * unit(rng); });
+      x.servo_rate = test::DrawLastFirst<Vec4>([&](int) { return unit(rng); });
       const RotorInputs u{p.WeightN() * (1.0 + 0.5 * unit(rng)), 5.0 * unit(rng), 0.1 * unit(rng), 0.1 * unit(rng)};
       Disturbance d;
       d.wind_kinematic_ned_mps = test::RandomVec3(rng, -2.0, 2.0);

@@ -16,7 +16,7 @@ constexpr double kOrthonormalityTol = 1e-14;
 
 Vec3 RandomAttitude(std::mt19937_64& rng) {
   std::uniform_real_distribution<double> roll(-kPi, kPi), pitch(-1.4, 1.4), yaw(-kPi, kPi);
-  return Vec3(roll(rng), pitch(rng), yaw(rng));
+  return test::DrawLastFirst<Vec3>([&](int i) { return i == 0 ? roll(rng) : i == 1 ? pitch(rng) : yaw(rng); });
 }
 
 TEST(Rotation, IsOrthonormalWithUnitDeterminant) {

@@ -1,7 +1,9 @@
 // The sensors:/estimator: sections and the closed loop on estimated state: bad input named by its key (exit 2 from
-// the CLI), and a short RTK flight of the paper's helix whose estimate beats the raw GNSS on every axis.
+// the CLI), and the RTK flights of the paper's helix and the full-plant wind scenario, whose estimate beats the raw
+// GNSS on every axis.
 #include <gtest/gtest.h>
 
+#include <ostream>
 #include <string>
 
 #include "helitrack/io/config_reader.hpp"
@@ -49,10 +51,21 @@ TEST(SensingScenario, BadInputNamesTheKey) {
   EXPECT_NE(r.output.find("sensors.gnss.rate_hz"), std::string::npos) << r.output;
 }
 
-// 14 s of the helix before the gust (onset 15 s) with the RTK profile and the tuned controller: the filter adds what
-// the IMU knows (estimate below the raw GNSS error on every axis, below 1 cm), and the vehicle tracks the truth.
-TEST(SensingScenario, RtkEstimateBeatsRawGnssOnEveryAxisInClosedLoop) {
-  const io::Scenario sc = io::LoadScenario(kRtkScenario, {{"duration_s=14"}, ""});
+// The whole 40 s flights of the RTK scenarios, gust included, with both controllers on the same sensor seed
+// (docs/sensing.md, "Closed loop on estimated state"): the filter adds what the IMU knows (estimate below 1 cm and
+// below the raw GNSS error on every axis), the vehicle tracks the truth to 2 cm over the last 10 s, every input
+// inside its limits. The gust is a kinematic velocity step the accelerometer clips: the filter widens its covariance
+// by what the clipped sample lost, so the next GNSS solutions are fused and no reset is needed.
+struct RtkFlight {
+  std::string scenario, controller;
+};
+void PrintTo(const RtkFlight& f, std::ostream* os) { *os << f.scenario << " with " << f.controller; }
+
+class RtkClosedLoop : public ::testing::TestWithParam<RtkFlight> {};
+
+TEST_P(RtkClosedLoop, EstimateBeatsRawGnssOnEveryAxisAndTracksTheTruth) {
+  const io::Scenario sc = io::LoadScenario(test::SourcePath("config/" + GetParam().scenario),
+                                           {{}, test::SourcePath("config/controllers/" + GetParam().controller)});
   const auto trajectory = io::MakeTrajectory(sc.trajectory);
   const auto controller = io::MakeController(sc.vehicle, sc.controller);
   const SimulationResult result = Simulate(sc.vehicle, sc.simulation, *trajectory, *controller);
@@ -64,11 +77,24 @@ TEST(SensingScenario, RtkEstimateBeatsRawGnssOnEveryAxisInClosedLoop) {
     EXPECT_LT(e.position_rms_m[i], e.raw_gnss_position_rms_m[i]) << i;
     EXPECT_LT(e.position_rms_m[i], 0.01) << i;
   }
-  EXPECT_GT(e.counters.gnss_position_fused, 120);
+  EXPECT_GE(e.counters.imu_clipped, 1);  // the gust step
+  EXPECT_EQ(e.counters.resets, 0);
+  EXPECT_LE(e.counters.gnss_position_rejected + e.counters.gnss_velocity_rejected, 2);
+  EXPECT_GT(e.counters.gnss_position_fused, 390);
   EXPECT_TRUE(m.inputs_within_limits);
   EXPECT_LT(m.rms_pos_error_last10s_m, 0.02);
   EXPECT_EQ(result.samples.back().estimate.status, EstimatorStatus::kOk);
 }
+
+INSTANTIATE_TEST_SUITE_P(SensingScenario, RtkClosedLoop,
+                         ::testing::Values(RtkFlight{"paper_helix_rtk.yaml", "mpc_backstepping_tuned.yaml"},
+                                           RtkFlight{"paper_helix_rtk.yaml", "cascaded_pid.yaml"},
+                                           RtkFlight{"xcell_full_wind_rtk.yaml", "mpc_backstepping_tuned.yaml"},
+                                           RtkFlight{"xcell_full_wind_rtk.yaml", "cascaded_pid.yaml"}),
+                         [](const ::testing::TestParamInfo<RtkFlight>& info) {
+                           return info.param.scenario.substr(0, info.param.scenario.find('.')) + "_" +
+                                  info.param.controller.substr(0, info.param.controller.find('.'));
+                         });
 
 }  // namespace
 }  // namespace helitrack

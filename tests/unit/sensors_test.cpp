@@ -3,6 +3,7 @@
 // saturation and quantisation, determinism, and bad settings.
 #include <gtest/gtest.h>
 
+#include <array>
 #include <cmath>
 #include <vector>
 
@@ -151,6 +152,16 @@ TEST(ImuSensor, SaturatesAndQuantises) {
   EXPECT_DOUBLE_EQ(m.gyro_radps.x(), 1.0);
   EXPECT_NEAR(m.gyro_radps.y(), -0.12, 1e-12);
   EXPECT_NEAR(m.accel_mps2.z(), -9.8, 1e-12);  // -9.81 to the nearest 0.05
+  // The axis at full scale is flagged (what the filter widens its covariance by), the others are not.
+  EXPECT_EQ(m.gyro_clipped, (std::array<bool, 3>{true, false, false}));
+  EXPECT_EQ(m.accel_clipped, (std::array<bool, 3>{false, false, false}));
+  ImuSensorSettings a = s;
+  a.accel_range_mps2 = 9.0;
+  ImuSensor accel(a, kG);
+  const ImuSample level = accel.Sample(0.0, ImuTruth{});  // reads (0, 0, -g), beyond 9 m/s^2 on z
+  EXPECT_EQ(level.accel_clipped, (std::array<bool, 3>{false, false, true}));
+  EXPECT_DOUBLE_EQ(level.accel_mps2.z(), -9.0);
+  EXPECT_EQ(level.gyro_clipped, (std::array<bool, 3>{false, false, false}));
 }
 
 TEST(GnssSensor, DeliversAfterTheLatencyStampedWithTheTimeOfValidity) {

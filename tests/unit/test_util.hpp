@@ -22,9 +22,20 @@ inline double FiniteDifferenceStep(double scale = 1.0) {
 }
 
 /// Uniform random vector in [lo, hi]^3 from a seeded generator.
+/// A vector of random draws in a fixed order: `draw(i)` gives component i, the last component drawn first. Never
+/// `Vec3(u(rng), u(rng), u(rng))`: a call's arguments are evaluated in an unspecified order (GCC right to left,
+/// Clang left to right), which would give each compiler other test data. Last first is the order GCC used when the
+/// tests were written, so their data are unchanged.
+template <class Vector, class Draw>
+Vector DrawLastFirst(Draw&& draw) {
+  Vector v;
+  for (int i = static_cast<int>(v.size()) - 1; i >= 0; --i) v[i] = draw(i);
+  return v;
+}
+
 inline Vec3 RandomVec3(std::mt19937_64& rng, double lo, double hi) {
   std::uniform_real_distribution<double> u(lo, hi);
-  return Vec3(u(rng), u(rng), u(rng));
+  return DrawLastFirst<Vec3>([&](int) { return u(rng); });
 }
 
 /// Result of running a shell command: exit code and combined output.

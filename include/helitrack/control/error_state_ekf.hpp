@@ -58,6 +58,12 @@ struct ErrorStateEkfSettings {
   /// Turn-on accelerometer bias, 1-sigma per axis. At rest it cannot be told from tilt: the alignment gives the
   /// attitude the matching correlated uncertainty. The gyro bias starts at the mean rate of the alignment [m/s^2].
   double accel_bias_initial_sigma_mps2 = 0.196;
+  /// A clipped axis (ImuSample::accel_clipped, gyro_clipped) lost what lies beyond the range; the filter widens
+  /// that axis's process noise by this 1-sigma over every step that uses the sample (EKF2 does the same with a
+  /// fixed 4.9 m/s^2). Default: the range itself, i.e. the lost part is taken to be as large as the part read.
+  /// Zero: clipping is ignored [m/s^2], [rad/s].
+  double accel_clip_sigma_mps2 = 156.9;
+  double gyro_clip_sigma_radps = 34.9;
 
   // Aiding
   Vec3 gnss_position_sigma_m = Vec3(0.0085, 0.0085, 0.0148);

@@ -3,6 +3,7 @@
 // slower, possibly delayed aiding measurements (GNSS, heading, barometric altitude) and outputs the `Measurement`
 // every controller already takes, plus its uncertainty and a status (docs/sensing.md). PerfectEstimator passes the
 // true state through (the behaviour before estimators existed); ErrorStateEkf (error_state_ekf.hpp) is the filter.
+#include <array>
 #include <cstdint>
 
 #include "helitrack/control/controller.hpp"
@@ -16,6 +17,10 @@ struct ImuSample {
   double time_s = 0.0;
   Vec3 gyro_radps = Vec3::Zero();
   Vec3 accel_mps2 = Vec3::Zero();
+  /// Axes that read at full scale, as an IMU driver flags them (PX4's delta_vel_clipping): the true value lies
+  /// beyond the range by an amount the sample does not tell.
+  std::array<bool, 3> gyro_clipped{};
+  std::array<bool, 3> accel_clipped{};
 };
 
 /// One GNSS solution. time_s is its time of validity (when the antenna was where it says), not its arrival.
@@ -67,6 +72,7 @@ struct EstimatorCounters {
   long baro_rejected = 0;
   long late_dropped = 0;  ///< older than the fusion horizon when they arrived (not fused)
   long resets = 0;        ///< position/velocity reset to GNSS after persistent rejection
+  long imu_clipped = 0;   ///< IMU samples with an axis at full scale (their lost part widens the covariance)
 };
 
 /// What an estimator outputs at one instant.

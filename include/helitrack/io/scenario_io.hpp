@@ -40,14 +40,14 @@ struct Scenario {
   std::vector<std::string> notes;
 };
 
+/// The force models by the name the files (plant.fidelity) and `helitrack trim --fidelity` give them.
+const std::vector<std::pair<std::string, ForceModel>>& ForceModelNames();
+
 /// The controller rule (README, docs/extending.md): a controller file chosen on the command line (`controller_file`,
 /// i.e. `compare`/`robustness --controllers FILE`, or the override `controller.file=FILE`) replaces the scenario's
 /// whole controller section, and the settings the scenario wrote beside its own controller file go with that
 /// controller (Scenario::notes names them). Every other override, `controller.KEY=VALUE` included, then applies to
 /// the controller flown, in the order given.
-/// The force models by the name the files (plant.fidelity) and `helitrack trim --fidelity` give them.
-const std::vector<std::pair<std::string, ForceModel>>& ForceModelNames();
-
 struct ScenarioLoadOptions {
   std::vector<std::string> overrides;   ///< "KEY=VALUE" assignments, applied after the files
   std::string controller_file;          ///< if set (a path from the working directory), replaces the controller section
