@@ -417,21 +417,29 @@ CandidateScore Evaluator::Score(const std::vector<double>& values) const {
   std::vector<double> scores(plan_.FlightCount(), 0.0);
   CandidateScore result;
   const ObjectiveWeights& w = plan_.settings.weights;
+  // The controller's refusal of the candidate's settings is found here, on this process, before any flight: the
+  // same message whichever process would have flown the flight. Only that refusal is a rejected candidate; an error
+  // while the batch flies (the runner, an MPI rank, a write) is not the candidate's and ends the tuning.
+  bool refused = false;
   try {
-    // The controller's refusal of the candidate's settings is found here, on this process, before any flight: the
-    // same message whichever process would have flown the flight.
     (void)plan_.MakeFlight(0, overrides, false);
-    Fly(TunePlan::BatchContext(overrides, false), [&](study::FlightOutcome&& o) {
-                        const std::size_t i = o.record.index;
-                        const auto& t = plan_.scenarios[i / plan_.samples_per_scenario];
-                        scores[i] = FlightScore(o.record.metrics, reference_[i].metrics, w, t.gust,
-                                                t.time_after_onset_s);
-                        if (o.record.metrics.failed) ++result.failed_flights;
-                      });
-  } catch (const std::exception& e) {  // io::ConfigError, std::invalid_argument: the controller refuses them
+  } catch (const io::ConfigError& e) {
+    refused = true;
     result.rejected = e.what();
+  } catch (const std::invalid_argument& e) {  // a settings constructor's refusal
+    refused = true;
+    result.rejected = e.what();
+  }
+  if (refused) {
     result.failed_flights = static_cast<int>(plan_.FlightCount());
     std::fill(scores.begin(), scores.end(), w.failure);
+  } else {
+    Fly(TunePlan::BatchContext(overrides, false), [&](study::FlightOutcome&& o) {
+      const std::size_t i = o.record.index;
+      const auto& t = plan_.scenarios[i / plan_.samples_per_scenario];
+      scores[i] = FlightScore(o.record.metrics, reference_[i].metrics, w, t.gust, t.time_after_onset_s);
+      if (o.record.metrics.failed) ++result.failed_flights;
+    });
   }
   double sum = 0.0;
   for (double v : scores) sum += v;  // index order: the same sum whatever the threads

@@ -11,6 +11,23 @@ namespace helitrack::tune {
 
 namespace fs = std::filesystem;
 
+namespace {
+
+// tune.json's account of the tuning so far: the best candidate, the start point and the evaluations made.
+void RecordOutcome(const TuneResult& r, std::size_t evaluations, nlohmann::json* doc) {
+  (*doc)["best"] = {{"values", r.best_values},
+                    {"objective", r.best_score.objective},
+                    {"mean", r.best_score.mean},
+                    {"tail", r.best_score.tail},
+                    {"failed_flights", r.best_score.failed_flights}};
+  (*doc)["start"] = {{"objective", r.start_score.objective},
+                     {"mean", r.start_score.mean},
+                     {"tail", r.start_score.tail}};
+  (*doc)["evaluations"] = evaluations;
+}
+
+}  // namespace
+
 fs::path TuneDirectory(const TunePlan& plan, const fs::path& out_dir) {
   return out_dir.empty() ? fs::path("results") / ("tune_" + fs::path(plan.settings.controller_file).stem().string())
                          : out_dir;
@@ -68,21 +85,29 @@ TuneRun RunTuneStudy(const TunePlan& plan, const TuneRunOptions& options) {
       write_best(history);
     }
     io::WriteFileAtomically(dir / "history.csv", HistoryCsv(plan, history));
+    RecordOutcome(partial, history.size(), &doc);  // what tune.json says if the tuning fails after this evaluation
     if (options.on_evaluation) options.on_evaluation(row);
   };
-  run.result = RunTune(plan, evaluator, on_evaluation, options.stop_requested);
+  try {
+    run.result = RunTune(plan, evaluator, on_evaluation, options.stop_requested);
+  } catch (const std::exception& e) {
+    // The tuning did not finish (a flight's batch or a write failed): tuned.yaml, convergence.svg and history.csv
+    // stay the best so far, whole (each only ever replaced atomically); tune.json and the marker say it failed,
+    // and why. Written under the lock, which is released as the error propagates.
+    doc["status"] = "failed";
+    doc["error"] = e.what();
+    if (!doc.contains("evaluations")) doc["evaluations"] = 0;  // failed in the start point's batch
+    try {
+      io::WriteFileAtomically(dir / "tune.json", doc.dump(2) + "\n");
+      io::WriteResultMarker(dir, {"tune", "failed", ""});
+    } catch (const std::exception&) {  // e.g. the disk that failed the tuning: the first error is the one to report
+    }
+    throw;
+  }
   const TuneResult& result = run.result;
   write_best(result.history);  // the final figure
   doc["status"] = result.optimiser.stopped ? "interrupted" : "finished";
-  doc["best"] = {{"values", result.best_values},
-                 {"objective", result.best_score.objective},
-                 {"mean", result.best_score.mean},
-                 {"tail", result.best_score.tail},
-                 {"failed_flights", result.best_score.failed_flights}};
-  doc["start"] = {{"objective", result.start_score.objective},
-                  {"mean", result.start_score.mean},
-                  {"tail", result.start_score.tail}};
-  doc["evaluations"] = result.history.size();
+  RecordOutcome(result, result.history.size(), &doc);
   doc["algorithms"] = {{"global", result.optimiser.global_algorithm}, {"local", result.optimiser.local_algorithm}};
   io::WriteFileAtomically(dir / "tune.json", doc.dump(2) + "\n");
   io::WriteResultMarker(dir, {"tune", "complete", ""});

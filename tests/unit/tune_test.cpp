@@ -6,20 +6,28 @@
 #include <sys/wait.h>
 #include <unistd.h>
 
+#include <algorithm>
 #include <chrono>
 #include <cmath>
 #include <filesystem>
 #include <fstream>
+#include <functional>
+#include <memory>
 #include <nlohmann/json.hpp>
+#include <optional>
 #include <sstream>
+#include <stdexcept>
 #include <string>
 #include <thread>
 #include <vector>
 
 #include "helitrack/io/config_reader.hpp"
+#include "helitrack/io/results_io.hpp"
 #include "helitrack/io/scenario_io.hpp"
+#include "helitrack/study/runner.hpp"
 #include "helitrack/tune/optimiser.hpp"
 #include "helitrack/tune/tune.hpp"
+#include "helitrack/tune/tune_study.hpp"
 #include "test_util.hpp"
 
 namespace helitrack {
@@ -230,6 +238,98 @@ TEST(TunePlan, MapsTheBoxWritesListsWholeAndStartsAtTheBaseController) {
   EXPECT_EQ(h["state_weight"], nlohmann::json::parse("[30.0, 15.0, 30.0, 15.0]"));
 }
 
+// ---- A candidate refused against a tuning that fails (the executor seam: how the MPI coordinator flies a batch).
+
+// Flies each batch as the default executor does (study::RunFlights) and counts the batches; from batch `fail_at`
+// on (1 = the reference's), it flies the batch's first flight and then throws, as the MPI coordinator rethrows a
+// worker's error once the batch is drained.
+struct CountingExecutor {
+  int fail_at = 0;  // 0: never
+  std::shared_ptr<int> batches = std::make_shared<int>(0);
+  tune::BatchExecutor operator()() const {
+    return [fail_at = fail_at, batches = batches](const std::string&, const study::FlightFactory& make,
+                                                  const std::vector<std::size_t>& todo,
+                                                  const study::RunnerOptions& options,
+                                                  const std::function<void(study::FlightOutcome&&)>& on_done) {
+      ++*batches;
+      if (fail_at == 0 || *batches < fail_at) return study::RunFlights(make, todo, options, on_done);
+      study::RunFlights(make, {todo.front()}, options, on_done);
+      throw std::runtime_error("rank 1: cannot write 'flights.jsonl': No space left on device");
+    };
+  }
+};
+
+TEST(TuneEvaluator, ACandidateTheControllerRefusesIsARejectedRowAndFliesNothing) {
+  tune::TuneSettings s = SmallSettings();
+  s.search = {"outer.horizontal.control_horizon=1:20"};  // the base's 6; above the cost horizon (10) is refused
+  const tune::TunePlan plan = tune::TunePlan::Prepare(s, 1);
+  const CountingExecutor executor;
+  study::RunnerOptions runner;
+  runner.jobs = 1;
+  const tune::Evaluator evaluator(plan, runner, executor());
+  ASSERT_EQ(*executor.batches, 1);  // the reference's
+  const tune::CandidateScore refused = evaluator.Score({15.0});
+  EXPECT_NE(refused.rejected.find("control_horizon must be in [1, cost_horizon = 10], got 15"), std::string::npos)
+      << refused.rejected;
+  EXPECT_EQ(refused.failed_flights, static_cast<int>(plan.FlightCount()));
+  // Every flight scores w_failure: mean 100 + tail weight 1 x quantile 100.
+  EXPECT_EQ(refused.objective, s.weights.failure * (1.0 + s.weights.tail_weight));
+  EXPECT_EQ(*executor.batches, 1) << "a refused candidate is found before its batch";
+  const tune::CandidateScore flown = evaluator.Score({4.0});
+  EXPECT_TRUE(flown.rejected.empty()) << flown.rejected;
+  EXPECT_EQ(flown.failed_flights, 0);
+  EXPECT_LT(flown.objective, 0.1 * refused.objective);
+  EXPECT_EQ(*executor.batches, 2);
+}
+
+TEST(TuneStudy, AFailureWhileABatchFliesStopsTheTuningAndLeavesTheBestSoFarMarkedFailed) {
+  tune::TuneSettings s = SmallSettings();
+  s.search = {"outer.horizontal.input_weight=1:200:log"};
+  s.scales = {"vehicle.mass_kg=0.9:1.1"};
+  s.samples = 2;  // two flights a batch: the failure comes after one of them
+  const tune::TunePlan plan = tune::TunePlan::Prepare(s, 1);
+  const test::ScratchDir dir("tune_failed");
+  CountingExecutor executor;
+  executor.fail_at = 5;  // the reference, three whole evaluations, then the fourth's batch fails part way
+  tune::TuneRunOptions options;
+  options.runner.jobs = 1;
+  options.executor = executor();
+  options.out_dir = dir.path() / "t";
+  std::vector<tune::HistoryRow> rows;
+  options.on_evaluation = [&](const tune::HistoryRow& row) { rows.push_back(row); };
+  try {
+    (void)tune::RunTuneStudy(plan, options);
+    ADD_FAILURE() << "the executor's error did not reach the caller";
+  } catch (const std::runtime_error& e) {
+    EXPECT_STREQ(e.what(), "rank 1: cannot write 'flights.jsonl': No space left on device");
+  }
+  // The failed batch is no evaluation, and nothing is evaluated after it: three flown (the others cached).
+  EXPECT_EQ(std::count_if(rows.begin(), rows.end(), [](const tune::HistoryRow& r) { return !r.cached; }), 3);
+  for (const tune::HistoryRow& row : rows) EXPECT_TRUE(row.score.rejected.empty()) << row.score.rejected;
+  const fs::path out = options.out_dir;
+  const nlohmann::json doc = nlohmann::json::parse(test::ReadFile(out / "tune.json"));
+  EXPECT_EQ(doc["status"], "failed");
+  EXPECT_EQ(doc["error"], "rank 1: cannot write 'flights.jsonl': No space left on device");
+  EXPECT_EQ(doc["evaluations"].get<std::size_t>(), rows.size());
+  const std::optional<io::ResultMarker> marker = io::ReadResultMarker(out);
+  ASSERT_TRUE(marker.has_value());
+  EXPECT_EQ(marker->state, "failed");
+  const std::string history = test::ReadFile(out / "history.csv");
+  EXPECT_EQ(std::count(history.begin(), history.end(), '\n'), 1 + std::ssize(rows)) << history;  // header, rows
+  // tuned.yaml is whole and holds the best so far, as tune.json says.
+  double best = rows.front().score.objective;
+  std::vector<double> best_values = rows.front().values;
+  for (const tune::HistoryRow& row : rows) {
+    if (row.score.objective < best) best = row.score.objective, best_values = row.values;
+  }
+  EXPECT_EQ(doc["best"]["objective"].get<double>(), best);
+  EXPECT_EQ(doc["best"]["values"].get<std::vector<double>>(), best_values);
+  const io::Scenario tuned = io::LoadScenario(kPaperScenario, {{}, (out / "tuned.yaml").string()});
+  EXPECT_EQ(tuned.resolved["controller"]["outer"]["horizontal"]["input_weight"].get<double>(), best_values[0]);
+  // The lock went with the call: the folder may be written again.
+  EXPECT_NO_THROW(io::OutputLock{out});
+}
+
 // ---- The command.
 
 struct Cli {
@@ -385,6 +485,46 @@ TEST(TuneCli, AnInterruptedTuningLeavesTheBestSoFarWholeAndMarked) {
   waitpid(pid2, &status, 0);
   EXPECT_NO_THROW(io::LoadScenario(kPaperScenario, {{}, (killed / "tuned.yaml").string()}));
   EXPECT_NE(test::ReadFile(killed / ".helitrack-result").find("in_progress"), std::string::npos);
+}
+
+TEST(TuneCli, AWriteThatFailsPartWayEndsTheTuningWithOneLineAndExitOneAndMarksTheFolderFailed) {
+  // history.csv turned into a folder while the tuning runs: its next replacement fails (an I/O error part way,
+  // not a candidate's fault). The command stops with one line naming the file, and the folder says it failed.
+  const test::ScratchDir dir("tune_write_fails");
+  const fs::path out = dir.path() / "t";
+  const fs::path log = dir.path() / "log";
+  const std::string command = TuneCommand(out, "--search outer.horizontal.input_weight=1:200:log --budget 400");
+  const pid_t pid = fork();
+  ASSERT_GE(pid, 0);
+  if (pid == 0) {
+    execl("/bin/sh", "sh", "-c", ("exec " + command + " >" + log.string() + " 2>&1").c_str(),
+          static_cast<char*>(nullptr));
+    _exit(127);
+  }
+  const auto deadline = std::chrono::steady_clock::now() + std::chrono::seconds(60);
+  while (std::chrono::steady_clock::now() < deadline) {
+    const std::string history = test::ReadFile(out / "history.csv");
+    if (std::count(history.begin(), history.end(), '\n') > 3) break;
+    std::this_thread::sleep_for(std::chrono::milliseconds(5));
+  }
+  for (bool blocked = false; !blocked && std::chrono::steady_clock::now() < deadline;) {
+    std::error_code ec;
+    fs::remove(out / "history.csv", ec);  // the tuning may put a new one back in between: try again
+    blocked = fs::create_directories(out / "history.csv" / "blocked", ec);
+  }
+  int status = 0;
+  waitpid(pid, &status, 0);
+  ASSERT_TRUE(WIFEXITED(status));
+  EXPECT_EQ(WEXITSTATUS(status), 1);
+  const std::string output = test::ReadFile(log);
+  EXPECT_EQ(std::count(output.begin(), output.end(), '\n'), 1) << output;
+  EXPECT_EQ(output.rfind("helitrack: error: cannot write '" + (out / "history.csv").string() + "'", 0), 0u) << output;
+  const nlohmann::json doc = nlohmann::json::parse(test::ReadFile(out / "tune.json"));
+  EXPECT_EQ(doc["status"], "failed");
+  EXPECT_NE(doc["error"].get<std::string>().find("history.csv"), std::string::npos) << doc["error"];
+  EXPECT_LT(doc["evaluations"].get<int>(), 400);
+  EXPECT_NO_THROW(io::LoadScenario(kPaperScenario, {{}, (out / "tuned.yaml").string()}));
+  EXPECT_EQ(io::ReadResultMarker(out)->state, "failed");
 }
 
 }  // namespace

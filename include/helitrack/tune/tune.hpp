@@ -138,6 +138,8 @@ class Evaluator {
  public:
   /// Flies the reference controller on every flight. Throws when it is refused or fails a flight.
   Evaluator(const TunePlan& plan, const study::RunnerOptions& runner, BatchExecutor executor = {});
+  /// A candidate the controller refuses (its first flight does not load) scores as a failure with the reason in
+  /// `rejected`, and nothing is flown; an error while its batch flies (the runner, the executor) propagates.
   CandidateScore Score(const std::vector<double>& values) const;
   /// Per flight, the reference's record.
   const std::vector<study::FlightRecord>& reference() const { return reference_; }

@@ -35,7 +35,9 @@ std::filesystem::path TuneDirectory(const TunePlan& plan, const std::filesystem:
 std::string TunedFileHeader(const TunePlan& plan, const TuneResult& result, const std::string& command);
 
 /// Flies the reference, optimises and writes the folder. Throws io::OutputError (the folder may not be written),
-/// io::ConfigError (the reference refused or failing), or what a write throws.
+/// io::ConfigError (the reference refused or failing), or what fails once the folder exists (a batch's flights, the
+/// executor, a write): then tune.json says status "failed" with the message in "error", the marker's state is
+/// "failed", and tuned.yaml, convergence.svg and history.csv stay the best so far.
 TuneRun RunTuneStudy(const TunePlan& plan, const TuneRunOptions& options);
 
 }  // namespace helitrack::tune
