@@ -450,7 +450,7 @@ CandidateScore Evaluator::Score(const std::vector<double>& values) const {
 }
 
 TuneResult RunTune(const TunePlan& plan, const Evaluator& evaluator,
-                   const std::function<void(const std::vector<HistoryRow>&, bool improved)>& on_evaluation,
+                   const std::function<void(const TuneResult& so_far, bool improved)>& on_evaluation,
                    const std::function<bool()>& stop_requested) {
   TuneResult result;
   std::map<std::vector<double>, CandidateScore> scored;
@@ -473,7 +473,7 @@ TuneResult RunTune(const TunePlan& plan, const Evaluator& evaluator,
     if (stage == Stage::kStart) result.start_score = row.score;
     row.best_so_far = best;
     result.history.push_back(row);
-    if (on_evaluation) on_evaluation(result.history, improved);
+    if (on_evaluation) on_evaluation(result, improved);
     return row.score.objective;
   };
   OptimiserSettings o;

@@ -14,7 +14,7 @@ namespace fs = std::filesystem;
 namespace {
 
 // tune.json's account of the tuning so far: the best candidate, the start point and the evaluations made.
-void RecordOutcome(const TuneResult& r, std::size_t evaluations, nlohmann::json* doc) {
+void RecordOutcome(const TuneResult& r, nlohmann::json* doc) {
   (*doc)["best"] = {{"values", r.best_values},
                     {"objective", r.best_score.objective},
                     {"mean", r.best_score.mean},
@@ -23,7 +23,7 @@ void RecordOutcome(const TuneResult& r, std::size_t evaluations, nlohmann::json*
   (*doc)["start"] = {{"objective", r.start_score.objective},
                      {"mean", r.start_score.mean},
                      {"tail", r.start_score.tail}};
-  (*doc)["evaluations"] = evaluations;
+  (*doc)["evaluations"] = r.history.size();
 }
 
 }  // namespace
@@ -68,25 +68,17 @@ TuneRun RunTuneStudy(const TunePlan& plan, const TuneRunOptions& options) {
   const fs::path dir = staged.target();
   run.out_dir = dir;
 
-  TuneResult partial;
   const std::string title = "helitrack tune: " + fs::path(plan.settings.controller_file).stem().string();
-  const auto write_best = [&](const std::vector<HistoryRow>& history) {
-    partial.history = history;
-    io::WriteFileAtomically(dir / "tuned.yaml", TunedFileHeader(plan, partial, options.command) +
-                                                    plan.TunedControllerYaml(partial.best_values));
-    io::WriteFileAtomically(dir / "convergence.svg", ConvergenceSvg(history, title));
+  const auto write_best = [&](const TuneResult& so_far) {
+    io::WriteFileAtomically(dir / "tuned.yaml", TunedFileHeader(plan, so_far, options.command) +
+                                                    plan.TunedControllerYaml(so_far.best_values));
+    io::WriteFileAtomically(dir / "convergence.svg", ConvergenceSvg(so_far.history, title));
   };
-  const auto on_evaluation = [&](const std::vector<HistoryRow>& history, bool improved) {
-    const HistoryRow& row = history.back();
-    if (row.stage == Stage::kStart) partial.start_score = row.score;
-    if (improved) {
-      partial.best_values = row.values;
-      partial.best_score = row.score;
-      write_best(history);
-    }
-    io::WriteFileAtomically(dir / "history.csv", HistoryCsv(plan, history));
-    RecordOutcome(partial, history.size(), &doc);  // what tune.json says if the tuning fails after this evaluation
-    if (options.on_evaluation) options.on_evaluation(row);
+  const auto on_evaluation = [&](const TuneResult& so_far, bool improved) {
+    if (improved) write_best(so_far);
+    io::WriteFileAtomically(dir / "history.csv", HistoryCsv(plan, so_far.history));
+    RecordOutcome(so_far, &doc);  // what tune.json says if the tuning fails after this evaluation
+    if (options.on_evaluation) options.on_evaluation(so_far.history.back());
   };
   try {
     run.result = RunTune(plan, evaluator, on_evaluation, options.stop_requested);
@@ -105,9 +97,9 @@ TuneRun RunTuneStudy(const TunePlan& plan, const TuneRunOptions& options) {
     throw;
   }
   const TuneResult& result = run.result;
-  write_best(result.history);  // the final figure
+  write_best(result);  // the final figure
   doc["status"] = result.optimiser.stopped ? "interrupted" : "finished";
-  RecordOutcome(result, result.history.size(), &doc);
+  RecordOutcome(result, &doc);
   doc["algorithms"] = {{"global", result.optimiser.global_algorithm}, {"local", result.optimiser.local_algorithm}};
   io::WriteFileAtomically(dir / "tune.json", doc.dump(2) + "\n");
   io::WriteResultMarker(dir, {"tune", "complete", ""});

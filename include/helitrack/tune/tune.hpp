@@ -172,10 +172,11 @@ struct TuneResult {
 };
 
 /// Minimises the plan's objective (Minimise from the base controller's point). After every evaluation,
-/// `on_evaluation(history, improved)` is called on this thread (e.g. to rewrite history.csv and, when improved,
-/// tuned.yaml). Candidates whose rounded values were scored before are not flown again (cached rows).
+/// `on_evaluation(so_far, improved)` is called on this thread with the result so far: the history up to this
+/// evaluation, the best and start scores (`optimiser` is filled at the end), e.g. to rewrite history.csv and, when
+/// improved, tuned.yaml. Candidates whose rounded values were scored before are not flown again (cached rows).
 TuneResult RunTune(const TunePlan& plan, const Evaluator& evaluator,
-                   const std::function<void(const std::vector<HistoryRow>&, bool improved)>& on_evaluation,
+                   const std::function<void(const TuneResult& so_far, bool improved)>& on_evaluation,
                    const std::function<bool()>& stop_requested = {});
 
 /// history.csv: evaluation, stage, one column per parameter, objective, mean, tail, failed flights, cached,
