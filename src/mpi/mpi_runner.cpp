@@ -73,97 +73,95 @@ namespace {
 // `end_tag` (kTagStop: the worker returns; kTagPause: it waits for the next batch).
 void CoordinateBatch(const FlightFactory& make, const std::vector<std::size_t>& todo, const RunnerOptions& options,
                      const std::function<void(FlightOutcome&&)>& on_done, int end_tag) {
-  {
-    int size = 1;
-    MPI_Comm_size(MPI_COMM_WORLD, &size);
-    std::mutex lock;  // the queue, on_done, progress and the first error
-    std::deque<std::size_t> queue(todo.begin(), todo.end());
-    std::exception_ptr error;
-    std::string remote_error;
-    std::size_t done = 0;
-    const auto start = std::chrono::steady_clock::now();
-    const auto deliver = [&](FlightOutcome&& outcome) {  // under lock
-      on_done(std::move(outcome));
-      ++done;
-      if (options.progress) {
-        options.progress(Progress{done, todo.size(),
-                                  std::chrono::duration<double>(std::chrono::steady_clock::now() - start).count()});
-      }
-    };
-    const auto take = [&](std::size_t* index) {  // under lock
-      if (error || !remote_error.empty() || queue.empty()) return false;
-      *index = queue.front();
-      queue.pop_front();
-      return true;
-    };
-    // Rank 0's own threads fly from the same queue (they make no MPI call: the session is funneled).
-    const int local = options.jobs > 0 ? options.jobs : 1;
-    std::vector<std::thread> pool;
-    for (int t = 0; t < local; ++t) {
-      pool.emplace_back([&] {
-        for (;;) {
-          std::size_t index = 0;
-          {
-            const std::lock_guard<std::mutex> guard(lock);
-            if (!take(&index)) return;
-          }
-          try {
-            FlightOutcome outcome = FlyFlight(make(index), index, static_cast<bool>(options.after_flight));
-            if (options.after_flight) options.after_flight(outcome);
-            outcome.result.reset();
-            outcome.summary = nullptr;
-            const std::lock_guard<std::mutex> guard(lock);
-            if (!error) deliver(std::move(outcome));
-          } catch (...) {
-            const std::lock_guard<std::mutex> guard(lock);
-            if (!error) error = std::current_exception();
-            return;
-          }
-        }
-      });
+  int size = 1;
+  MPI_Comm_size(MPI_COMM_WORLD, &size);
+  std::mutex lock;  // the queue, on_done, progress and the first error
+  std::deque<std::size_t> queue(todo.begin(), todo.end());
+  std::exception_ptr error;
+  std::string remote_error;
+  std::size_t done = 0;
+  const auto start = std::chrono::steady_clock::now();
+  const auto deliver = [&](FlightOutcome&& outcome) {  // under lock
+    on_done(std::move(outcome));
+    ++done;
+    if (options.progress) {
+      options.progress(Progress{done, todo.size(),
+                                std::chrono::duration<double>(std::chrono::steady_clock::now() - start).count()});
     }
-    // The main thread serves the other ranks. It polls (MPI_Iprobe, then a short sleep) instead of blocking in
-    // MPI_Recv, which in Open MPI spins a core that rank 0's own flights need.
-    int active = size - 1;
-    std::vector<bool> busy(static_cast<std::size_t>(size), false);
-    while (active > 0) {
-      int flag = 0;
-      MPI_Status status;
-      MPI_Iprobe(MPI_ANY_SOURCE, MPI_ANY_TAG, MPI_COMM_WORLD, &flag, &status);
-      if (!flag) {
-        std::this_thread::sleep_for(std::chrono::microseconds(200));
-        continue;
-      }
-      const int worker = status.MPI_SOURCE;
-      const std::string text = ReceiveText(status);
-      std::size_t index = 0;
-      bool more = false;
-      {
-        const std::lock_guard<std::mutex> guard(lock);
-        if (status.MPI_TAG == kTagError) {
-          if (remote_error.empty()) remote_error = "rank " + std::to_string(worker) + ": " + text;
-        } else if (!text.empty() && !error) {
-          try {  // a record that does not parse, or on_done failing (a full disk): stop handing out work
-            FlightOutcome outcome;
-            outcome.record = FlightRecordFromJson(nlohmann::json::parse(text));
-            deliver(std::move(outcome));
-          } catch (...) {
-            error = std::current_exception();
-          }
+  };
+  const auto take = [&](std::size_t* index) {  // under lock
+    if (error || !remote_error.empty() || queue.empty()) return false;
+    *index = queue.front();
+    queue.pop_front();
+    return true;
+  };
+  // Rank 0's own threads fly from the same queue (they make no MPI call: the session is funneled).
+  const int local = options.jobs > 0 ? options.jobs : 1;
+  std::vector<std::thread> pool;
+  for (int t = 0; t < local; ++t) {
+    pool.emplace_back([&] {
+      for (;;) {
+        std::size_t index = 0;
+        {
+          const std::lock_guard<std::mutex> guard(lock);
+          if (!take(&index)) return;
         }
-        more = take(&index);
+        try {
+          FlightOutcome outcome = FlyFlight(make(index), index, static_cast<bool>(options.after_flight));
+          if (options.after_flight) options.after_flight(outcome);
+          outcome.result.reset();
+          outcome.summary = nullptr;
+          const std::lock_guard<std::mutex> guard(lock);
+          if (!error) deliver(std::move(outcome));
+        } catch (...) {
+          const std::lock_guard<std::mutex> guard(lock);
+          if (!error) error = std::current_exception();
+          return;
+        }
       }
-      if (more) {
-        SendIndex(index, worker);
-      } else {
-        MPI_Send(nullptr, 0, MPI_CHAR, worker, end_tag, MPI_COMM_WORLD);
-        --active;
-      }
-    }
-    for (std::thread& t : pool) t.join();
-    if (error) std::rethrow_exception(error);
-    if (!remote_error.empty()) throw std::runtime_error(remote_error);
+    });
   }
+  // The main thread serves the other ranks. It polls (MPI_Iprobe, then a short sleep) instead of blocking in
+  // MPI_Recv, which in Open MPI spins a core that rank 0's own flights need.
+  int active = size - 1;
+  std::vector<bool> busy(static_cast<std::size_t>(size), false);
+  while (active > 0) {
+    int flag = 0;
+    MPI_Status status;
+    MPI_Iprobe(MPI_ANY_SOURCE, MPI_ANY_TAG, MPI_COMM_WORLD, &flag, &status);
+    if (!flag) {
+      std::this_thread::sleep_for(std::chrono::microseconds(200));
+      continue;
+    }
+    const int worker = status.MPI_SOURCE;
+    const std::string text = ReceiveText(status);
+    std::size_t index = 0;
+    bool more = false;
+    {
+      const std::lock_guard<std::mutex> guard(lock);
+      if (status.MPI_TAG == kTagError) {
+        if (remote_error.empty()) remote_error = "rank " + std::to_string(worker) + ": " + text;
+      } else if (!text.empty() && !error) {
+        try {  // a record that does not parse, or on_done failing (a full disk): stop handing out work
+          FlightOutcome outcome;
+          outcome.record = FlightRecordFromJson(nlohmann::json::parse(text));
+          deliver(std::move(outcome));
+        } catch (...) {
+          error = std::current_exception();
+        }
+      }
+      more = take(&index);
+    }
+    if (more) {
+      SendIndex(index, worker);
+    } else {
+      MPI_Send(nullptr, 0, MPI_CHAR, worker, end_tag, MPI_COMM_WORLD);
+      --active;
+    }
+  }
+  for (std::thread& t : pool) t.join();
+  if (error) std::rethrow_exception(error);
+  if (!remote_error.empty()) throw std::runtime_error(remote_error);
 }
 
 // A worker's side of one batch: requests, flies and returns records until rank 0 answers stop or pause (returned).
