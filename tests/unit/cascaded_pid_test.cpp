@@ -30,7 +30,8 @@ TEST(CascadedPid, HoldsHoverFromAnOffsetStart) {
   const SimulationResult r = Simulate(p, s, hold, pid);
   ASSERT_FALSE(r.failed);
   const SimulationSample& last = r.samples.back();
-  EXPECT_LT((last.state.position_ned_m - Vec3(0.0, 0.0, -1.0)).norm(), 1e-3);  // measured: about 1e-5 m
+  // Measured: 7.1e-4 m at 15 s, still decaying (it halves about every 2.5 s from 1.8 cm at 5 s).
+  EXPECT_LT((last.state.position_ned_m - Vec3(0.0, 0.0, -1.0)).norm(), 1e-3);
   EXPECT_LT(std::abs(WrapAngle(last.state.euler_rad.z())), 1e-3);
   EXPECT_TRUE(ComputeMetrics(p, s, r).inputs_within_limits);
 }
@@ -46,7 +47,7 @@ RunMetrics FlyPid(const std::string& scenario) {
 
 TEST(CascadedPid, TracksThePaperHelixThroughTheGust) {
   // Stated figures (measured, docs/comparison.md): 0.7 mm RMS over the last 10 s, 0.346 m peak after the gust onset,
-  // recovery to 0.1 m in 1.36 s, 0.1 % of the samples saturated.
+  // recovery to 0.1 m in 1.37 s, 0.1 % of the samples saturated.
   const RunMetrics m = FlyPid("config/paper_helix.yaml");
   ASSERT_FALSE(m.failed);
   EXPECT_LT(m.rms_pos_error_last10s_m, 0.002);
@@ -59,9 +60,9 @@ TEST(CascadedPid, TracksThePaperHelixThroughTheGust) {
 
 TEST(CascadedPid, TracksTheHelixOnTheFullPlantWithFlappingWithoutLivingOnItsLimits) {
   // The full plant: rotor flapping lag tau_e = 0.1 s with rate coupling, servos, drag, tail-rotor side force.
-  // The old defaults (rate_p 30, attitude_p 8, no rate feed-forward) saturated 77 % of the time and tracked to
-  // 5.6 cm; the retuned ones (rate loop below 1/tau_e, rate feed-forward = flapping damping) measure 4.3 mm RMS,
-  // 0.500 m peak, 2.57 s recovery, 0.4 % saturated.
+  // The old defaults (rate_p 30, attitude_p 8, no rate feed-forward) saturate 78 % of the time and track to
+  // 5.4 cm; the retuned ones (rate loop below 1/tau_e, rate feed-forward = flapping damping) measure 4.4 mm RMS,
+  // 0.495 m peak, 2.55 s recovery, 0.35 % saturated (docs/comparison.md: its compare and its PID sweep).
   const RunMetrics m = FlyPid("config/xcell_full_wind.yaml");
   ASSERT_FALSE(m.failed);
   EXPECT_LT(m.rms_pos_error_last10s_m, 0.01);

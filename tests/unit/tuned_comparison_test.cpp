@@ -31,7 +31,7 @@ void ExpectTunedBeatsBaseline(const std::string& scenario, const std::string& tu
   ASSERT_TRUE(tuned.max_pos_error_after_gust_m && pid.max_pos_error_after_gust_m);
   EXPECT_LT(*tuned.max_pos_error_after_gust_m, *pid.max_pos_error_after_gust_m);
   // Measured (docs/comparison.md): paper_helix tuned 0.65 mm / 0.308 m / 1.20 s against PID 0.67 mm / 0.346 m /
-  // 1.36 s; xcell_full_wind tuned 1.7 mm / 0.485 m / 1.13 s against PID 4.3 mm / 0.500 m / 2.57 s.
+  // 1.37 s; xcell_full_wind tuned 1.7 mm / 0.485 m / 1.13 s against PID 4.4 mm / 0.495 m / 2.55 s.
   ASSERT_TRUE(tuned.recovery_time_s.has_value());
   ASSERT_TRUE(pid.recovery_time_s.has_value());
   EXPECT_LT(*tuned.recovery_time_s, *pid.recovery_time_s);
