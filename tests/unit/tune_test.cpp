@@ -342,6 +342,26 @@ std::string TuneCommand(const fs::path& out, const std::string& extra) {
          " --set duration_s=20 --out " + out.string() + " " + extra;
 }
 
+// Starts `command` in the background, its output to `log`; the parent gets the pid (-1 when fork fails).
+pid_t StartInBackground(const std::string& command, const std::string& log = "/dev/null") {
+  const pid_t pid = fork();
+  if (pid == 0) {
+    execl("/bin/sh", "sh", "-c", ("exec " + command + " >" + log + " 2>&1").c_str(), static_cast<char*>(nullptr));
+    _exit(127);
+  }
+  return pid;
+}
+
+// Waits until the tuning writing `out` has more than `lines` lines in history.csv (the header, then one a row), or
+// until `deadline`.
+void WaitForHistoryLines(const fs::path& out, long lines, std::chrono::steady_clock::time_point deadline) {
+  while (std::chrono::steady_clock::now() < deadline) {
+    const std::string history = test::ReadFile(out / "history.csv");
+    if (std::count(history.begin(), history.end(), '\n') > lines) return;
+    std::this_thread::sleep_for(std::chrono::milliseconds(5));
+  }
+}
+
 TEST(TuneCli, BadSearchesAndBudgetsAreExitTwoNamingTheKeyAndWriteNothing) {
   const test::ScratchDir dir("tune_bad");
   const fs::path out = dir.path() / "t";
@@ -437,20 +457,12 @@ TEST(TuneCli, FindsABetterControllerThanADetunedStart) {
 TEST(TuneCli, AnInterruptedTuningLeavesTheBestSoFarWholeAndMarked) {
   const test::ScratchDir dir("tune_interrupt");
   const fs::path out = dir.path() / "t";
-  const std::string command = TuneCommand(out, "--search outer.horizontal.input_weight=1:200:log --budget 400");
-  const pid_t pid = fork();
+  const pid_t pid =
+      StartInBackground(TuneCommand(out, "--search outer.horizontal.input_weight=1:200:log --budget 400"));
   ASSERT_GE(pid, 0);
-  if (pid == 0) {
-    execl("/bin/sh", "sh", "-c", ("exec " + command + " >/dev/null 2>&1").c_str(), static_cast<char*>(nullptr));
-    _exit(127);
-  }
   // Wait for a few evaluations, then Ctrl-C.
   const auto deadline = std::chrono::steady_clock::now() + std::chrono::seconds(60);
-  while (std::chrono::steady_clock::now() < deadline) {
-    const std::string history = test::ReadFile(out / "history.csv");
-    if (std::count(history.begin(), history.end(), '\n') > 4) break;
-    std::this_thread::sleep_for(std::chrono::milliseconds(20));
-  }
+  WaitForHistoryLines(out, 4, deadline);
   // While it tunes, the folder is locked: a run on it is refused at once (docs/output-safety.md).
   const test::CommandResult second =
       test::RunCommand(kCli + " run " + kPaperScenario + " --quiet --set duration_s=1 --out " + out.string());
@@ -468,19 +480,10 @@ TEST(TuneCli, AnInterruptedTuningLeavesTheBestSoFarWholeAndMarked) {
   EXPECT_NO_THROW(io::LoadScenario(kPaperScenario, {{}, (out / "tuned.yaml").string()}));
   // A SIGKILL part way: tuned.yaml is still a whole controller file (it is only ever replaced atomically).
   const fs::path killed = dir.path() / "k";
-  const pid_t pid2 = fork();
+  const pid_t pid2 =
+      StartInBackground(TuneCommand(killed, "--search outer.horizontal.input_weight=1:200:log --budget 400"));
   ASSERT_GE(pid2, 0);
-  if (pid2 == 0) {
-    execl("/bin/sh", "sh", "-c", ("exec " + TuneCommand(killed, "--search outer.horizontal.input_weight=1:200:log "
-                                                                 "--budget 400") + " >/dev/null 2>&1").c_str(),
-          static_cast<char*>(nullptr));
-    _exit(127);
-  }
-  while (std::chrono::steady_clock::now() < deadline + std::chrono::seconds(60)) {
-    const std::string history = test::ReadFile(killed / "history.csv");
-    if (std::count(history.begin(), history.end(), '\n') > 3) break;
-    std::this_thread::sleep_for(std::chrono::milliseconds(5));
-  }
+  WaitForHistoryLines(killed, 3, deadline + std::chrono::seconds(60));
   kill(pid2, SIGKILL);
   waitpid(pid2, &status, 0);
   EXPECT_NO_THROW(io::LoadScenario(kPaperScenario, {{}, (killed / "tuned.yaml").string()}));
@@ -493,20 +496,11 @@ TEST(TuneCli, AWriteThatFailsPartWayEndsTheTuningWithOneLineAndExitOneAndMarksTh
   const test::ScratchDir dir("tune_write_fails");
   const fs::path out = dir.path() / "t";
   const fs::path log = dir.path() / "log";
-  const std::string command = TuneCommand(out, "--search outer.horizontal.input_weight=1:200:log --budget 400");
-  const pid_t pid = fork();
+  const pid_t pid = StartInBackground(
+      TuneCommand(out, "--search outer.horizontal.input_weight=1:200:log --budget 400"), log.string());
   ASSERT_GE(pid, 0);
-  if (pid == 0) {
-    execl("/bin/sh", "sh", "-c", ("exec " + command + " >" + log.string() + " 2>&1").c_str(),
-          static_cast<char*>(nullptr));
-    _exit(127);
-  }
   const auto deadline = std::chrono::steady_clock::now() + std::chrono::seconds(60);
-  while (std::chrono::steady_clock::now() < deadline) {
-    const std::string history = test::ReadFile(out / "history.csv");
-    if (std::count(history.begin(), history.end(), '\n') > 3) break;
-    std::this_thread::sleep_for(std::chrono::milliseconds(5));
-  }
+  WaitForHistoryLines(out, 3, deadline);
   for (bool blocked = false; !blocked && std::chrono::steady_clock::now() < deadline;) {
     std::error_code ec;
     fs::remove(out / "history.csv", ec);  // the tuning may put a new one back in between: try again
