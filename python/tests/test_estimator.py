@@ -54,6 +54,25 @@ def test_ekf_gates_a_jump_in_the_gnss_and_counts_it():
     assert np.allclose(ekf.output().measurement.position_ned_m, before, atol=0.05)
 
 
+def test_a_clipped_sample_is_counted_and_widens_the_velocity_sigma():
+    ekf = helitrack.ErrorStateEkf()
+    position = np.array([0.0, 0.0, -2.0])
+    feed_at_rest(ekf, position, 4.0)
+    assert ekf.counters.imu_clipped == 0
+    sigma_before = ekf.output().velocity_sigma_mps.copy()
+    clipped = helitrack.ImuSample(4.005, np.zeros(3), np.array([0.0, 0.0, -G]))
+    clipped.accel_clipped = [True, False, False]  # body x at full scale (level, nose north: north)
+    assert list(clipped.accel_clipped) == [True, False, False]
+    ekf.feed_imu(clipped)
+    for k in range(2, 40):  # past the fusion horizon, without GNSS, so the widened step reaches the covariance
+        ekf.feed_imu(helitrack.ImuSample(4.0 + 0.005 * k, np.zeros(3), np.array([0.0, 0.0, -G])))
+    assert ekf.counters.imu_clipped == 1
+    sigma_after = ekf.output().velocity_sigma_mps
+    # sigma_clip dt = 16 g x 5 ms = 0.78 m/s on north, twice (both steps that use the sample); east and down unchanged
+    assert sigma_after[0] > 0.5, sigma_after
+    assert np.all(sigma_after[1:] < 2.0 * sigma_before[1:] + 1e-3), (sigma_before, sigma_after)
+
+
 def test_bad_arrays_and_settings_are_refused_by_name():
     with pytest.raises(ValueError, match="gyro_radps: expected shape \\(3,\\)"):
         helitrack.ImuSample(0.0, [1.0, 2.0], [0.0, 0.0, 0.0])

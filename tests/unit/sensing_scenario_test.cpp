@@ -3,8 +3,12 @@
 // GNSS on every axis.
 #include <gtest/gtest.h>
 
+#include <filesystem>
+#include <fstream>
+#include <nlohmann/json.hpp>
 #include <ostream>
 #include <string>
+#include <vector>
 
 #include "helitrack/io/config_reader.hpp"
 #include "helitrack/io/scenario_io.hpp"
@@ -95,6 +99,49 @@ INSTANTIATE_TEST_SUITE_P(SensingScenario, RtkClosedLoop,
                            return info.param.scenario.substr(0, info.param.scenario.find('.')) + "_" +
                                   info.param.controller.substr(0, info.param.controller.find('.'));
                          });
+
+// `helitrack compare` and `robustness` with sensors on fly every controller, and every sample, on the same sensor
+// noise (common random numbers through sensors.seed). A flight's raw GNSS error is the receiver's noise alone (the
+// solution minus the truth at its time of validity, on the same grid), so it is the same to rounding in every flight
+// of a study, and another seed changes it (the check can fail).
+Vec3 RawGnssRms(const std::filesystem::path& summary) {
+  const nlohmann::json e = nlohmann::json::parse(std::ifstream(summary))["metrics"]["estimation"];
+  const auto v = e.at("raw_gnss_position_rms_ned_m").get<std::vector<double>>();
+  return Vec3(v.at(0), v.at(1), v.at(2));
+}
+
+TEST(SensingScenario, CompareAndRobustnessFlyEveryControllerOnTheSameSensorNoise) {
+  const test::ScratchDir dir("sensing_crn");
+  const std::string controllers = " --controllers " + test::kTunedController + " " + test::kPidController;
+  const auto compare = [&](const std::string& name, const std::string& extra) {
+    const std::filesystem::path out = dir.path() / name;
+    const test::CommandResult r = test::RunCommand(test::kCli + " compare " + kRtkScenario + controllers + " --out " +
+                                                   out.string() + " --set duration_s=3" + extra);
+    EXPECT_EQ(r.exit_code, 0) << r.output;
+    return std::vector<Vec3>{RawGnssRms(out / "mpc_backstepping_tuned" / "summary.json"),
+                             RawGnssRms(out / "cascaded_pid" / "summary.json")};
+  };
+  const std::vector<Vec3> seed1 = compare("seed1", "");
+  const double tol = 1e-12 * seed1[0].norm();
+  EXPECT_LT((seed1[0] - seed1[1]).norm(), tol);
+  const std::vector<Vec3> seed2 = compare("seed2", " --set sensors.seed=2");
+  EXPECT_LT((seed2[0] - seed2[1]).norm(), tol);
+  EXPECT_GT((seed2[0] - seed1[0]).norm(), 1e-4);
+
+  const std::filesystem::path out = dir.path() / "robustness";
+  const test::CommandResult r =
+      test::RunCommand(test::kCli + " robustness " + kRtkScenario + controllers +
+                       " --samples 2 --scale vehicle.mass_kg=0.9:1.1 --set duration_s=3 --out " + out.string());
+  ASSERT_EQ(r.exit_code, 0) << r.output;
+  std::ifstream flights(out / "flights.jsonl");
+  int count = 0;
+  for (std::string line; std::getline(flights, line); ++count) {
+    const nlohmann::json e = nlohmann::json::parse(line)["metrics"]["estimation"];
+    const auto v = e.at("raw_gnss_position_rms_ned_m").get<std::vector<double>>();
+    EXPECT_LT((Vec3(v.at(0), v.at(1), v.at(2)) - seed1[0]).norm(), tol) << line.substr(0, 40);
+  }
+  EXPECT_EQ(count, 4);  // 2 samples x 2 controllers
+}
 
 }  // namespace
 }  // namespace helitrack
