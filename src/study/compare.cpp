@@ -46,9 +46,7 @@ CompareReport RunCompareStudy(const CompareSettings& o, const RunnerOptions& run
   for (const std::string& file : o.controller_files) {
     scenarios.push_back(io::LoadScenario(o.scenario_file, {o.overrides, file}));
     report.notes.insert(report.notes.end(), scenarios.back().notes.begin(), scenarios.back().notes.end());
-    std::string name = fs::path(file).stem().string();
-    for (int k = 2; used.count(name); ++k) name = fs::path(file).stem().string() + "_" + std::to_string(k);
-    used.insert(name);
+    const std::string name = UniqueName(fs::path(file).stem().string(), &used);
     // The reference against this controller's limits, before anything is flown.
     report.entries.push_back(
         CompareEntry{name, file, CheckScenarioFeasibility(scenarios.back(), o.allow_infeasible), {}});

@@ -188,9 +188,7 @@ RobustnessPlan RobustnessPlan::Prepare(const RobustnessSettings& o, int jobs) {
   for (const std::string& file : controller_files) {
     const io::Scenario per_controller = io::LoadScenario(o.scenario_file, {o.overrides, file});
     const std::string base = file.empty() ? per_controller.controller.TypeName() : fs::path(file).stem().string();
-    std::string name = base;
-    for (int k = 2; names.count(name); ++k) name = base + "_" + std::to_string(k);
-    names.insert(name);
+    const std::string name = UniqueName(base, &names);
     plan.controllers.push_back(StudyController{name, file, per_controller.vehicle, per_controller.resolved});
     plan.notes.insert(plan.notes.end(), per_controller.notes.begin(), per_controller.notes.end());
     plan.input_files.insert(plan.input_files.end(), per_controller.input_files.begin(),

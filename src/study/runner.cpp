@@ -36,6 +36,13 @@ void WriteFlightFiles(const std::filesystem::path& dir, const FlightOutcome& out
   io::WriteRunFiles(dir, *outcome.result, outcome.summary);
 }
 
+std::string UniqueName(const std::string& stem, std::set<std::string>* used) {
+  std::string name = stem;
+  for (int k = 2; used->count(name); ++k) name = stem + "_" + std::to_string(k);
+  used->insert(name);
+  return name;
+}
+
 int ResolveJobs(int jobs) {
   if (jobs > 0) return jobs;
   return std::max(1, static_cast<int>(std::thread::hardware_concurrency()));

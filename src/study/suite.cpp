@@ -18,13 +18,6 @@ namespace {
 
 namespace fs = std::filesystem;
 
-std::string UniqueName(const std::string& stem, std::set<std::string>* used) {
-  std::string name = stem;
-  for (int k = 2; used->count(name); ++k) name = stem + "_" + std::to_string(k);
-  used->insert(name);
-  return name;
-}
-
 // Median and worst (largest: every column is a cost) over the suite's scenarios for one controller; flights where
 // the metric does not apply (n/a) are left out.
 nlohmann::json Summary(const nlohmann::json& flights, const std::string& controller) {

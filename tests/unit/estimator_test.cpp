@@ -52,6 +52,14 @@ Errors FilterErrors(const ErrorStateEkf& ekf, const test::AnalyticFlight& flight
 
 double Nees(const Vec3& e, const Mat3& p) { return e.dot(p.ldlt().solve(e)); }
 
+// The filter's NEES of position, velocity and attitude (3 dof each) against the analytic flight, at its horizon.
+Vec3 FilterNees(const ErrorStateEkf& ekf, const Vec3& imu_position_body) {
+  const Errors e = FilterErrors(ekf, test::AnalyticFlight{}, imu_position_body);
+  const auto& p = ekf.covariance();
+  return Vec3(Nees(e.position, p.block<3, 3>(0, 0)), Nees(e.velocity, p.block<3, 3>(3, 3)),
+              Nees(e.attitude, p.block<3, 3>(6, 6)));
+}
+
 struct RunOptions {
   std::uint64_t seed = 1;
   double duration_s = 20.0;
@@ -159,10 +167,7 @@ TEST(ErrorStateEkf, MonteCarloNeesAndNisInsideTheir95PercentIntervals) {
         ++nis_count;
       }
       if (next < checks.size() && ekf.filter_time_s() >= checks[next] - 1e-9) {
-        const Errors e = FilterErrors(ekf, test::AnalyticFlight{}, sensors.imu.position_body_m);
-        const auto& p = ekf.covariance();
-        nees_sum[next] += Vec3(Nees(e.position, p.block<3, 3>(0, 0)), Nees(e.velocity, p.block<3, 3>(3, 3)),
-                               Nees(e.attitude, p.block<3, 3>(6, 6)));
+        nees_sum[next] += FilterNees(ekf, sensors.imu.position_body_m);
         ++next;
       }
     };
@@ -213,10 +218,7 @@ std::vector<Vec3> AneesFromAlignment(const SensorSettings& sensors, const std::v
     std::size_t next = 0;
     o.observe = [&](ErrorStateEkf& ekf, double) {
       if (next < checks.size() && ekf.filter_time_s() >= checks[next] - 1e-9) {
-        const Errors e = FilterErrors(ekf, test::AnalyticFlight{}, sensors.imu.position_body_m);
-        const auto& p = ekf.covariance();
-        sum[next] += Vec3(Nees(e.position, p.block<3, 3>(0, 0)), Nees(e.velocity, p.block<3, 3>(3, 3)),
-                          Nees(e.attitude, p.block<3, 3>(6, 6))) / runs;
+        sum[next] += FilterNees(ekf, sensors.imu.position_body_m) / runs;
         ++next;
       }
     };

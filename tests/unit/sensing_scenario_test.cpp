@@ -104,11 +104,11 @@ INSTANTIATE_TEST_SUITE_P(SensingScenario, RtkClosedLoop,
 // noise (common random numbers through sensors.seed). A flight's raw GNSS error is the receiver's noise alone (the
 // solution minus the truth at its time of validity, on the same grid), so it is the same to rounding in every flight
 // of a study, and another seed changes it (the check can fail).
-Vec3 RawGnssRms(const std::filesystem::path& summary) {
-  const nlohmann::json e = nlohmann::json::parse(std::ifstream(summary))["metrics"]["estimation"];
-  const auto v = e.at("raw_gnss_position_rms_ned_m").get<std::vector<double>>();
+Vec3 RawGnssRms(const nlohmann::json& flight) {  // a summary.json or a flights.jsonl record
+  const auto v = flight.at("metrics").at("estimation").at("raw_gnss_position_rms_ned_m").get<std::vector<double>>();
   return Vec3(v.at(0), v.at(1), v.at(2));
 }
+Vec3 RawGnssRms(const std::filesystem::path& summary) { return RawGnssRms(nlohmann::json::parse(std::ifstream(summary))); }
 
 TEST(SensingScenario, CompareAndRobustnessFlyEveryControllerOnTheSameSensorNoise) {
   const test::ScratchDir dir("sensing_crn");
@@ -136,9 +136,7 @@ TEST(SensingScenario, CompareAndRobustnessFlyEveryControllerOnTheSameSensorNoise
   std::ifstream flights(out / "flights.jsonl");
   int count = 0;
   for (std::string line; std::getline(flights, line); ++count) {
-    const nlohmann::json e = nlohmann::json::parse(line)["metrics"]["estimation"];
-    const auto v = e.at("raw_gnss_position_rms_ned_m").get<std::vector<double>>();
-    EXPECT_LT((Vec3(v.at(0), v.at(1), v.at(2)) - seed1[0]).norm(), tol) << line.substr(0, 40);
+    EXPECT_LT((RawGnssRms(nlohmann::json::parse(line)) - seed1[0]).norm(), tol) << line.substr(0, 40);
   }
   EXPECT_EQ(count, 4);  // 2 samples x 2 controllers
 }

@@ -11,6 +11,7 @@
 #include <filesystem>
 #include <fstream>
 #include <map>
+#include <set>
 #include <nlohmann/json.hpp>
 #include <sstream>
 #include <string>
@@ -49,6 +50,16 @@ TEST(Quantile, IsLinearInterpolationBetweenOrderStatistics) {
   EXPECT_DOUBLE_EQ(Quantile({4, 1, 3, 2}, 1.0), 4.0);
   EXPECT_DOUBLE_EQ(Quantile({7}, 0.99), 7.0);
   EXPECT_DOUBLE_EQ(Quantile({}, 0.5), 0.0);
+}
+
+// Two controller files with the same stem (a/tuned.yaml, b/tuned.yaml) get folders of their own, in file order.
+TEST(StudyNames, ARepeatedStemIsNumberedFromTwo) {
+  std::set<std::string> used;
+  EXPECT_EQ(study::UniqueName("tuned", &used), "tuned");
+  EXPECT_EQ(study::UniqueName("tuned", &used), "tuned_2");
+  EXPECT_EQ(study::UniqueName("pid", &used), "pid");
+  EXPECT_EQ(study::UniqueName("tuned", &used), "tuned_3");
+  EXPECT_EQ(used, (std::set<std::string>{"pid", "tuned", "tuned_2", "tuned_3"}));
 }
 
 TEST(FlightRecord, RoundTripsThroughItsJournalLineExactly) {

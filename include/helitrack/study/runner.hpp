@@ -8,6 +8,7 @@
 #include <functional>
 #include <nlohmann/json.hpp>
 #include <optional>
+#include <set>
 #include <string>
 #include <vector>
 
@@ -50,6 +51,10 @@ FlightOutcome FlyFlight(const Flight& flight, std::size_t index, bool keep_resul
 
 /// Writes a kept flight as `helitrack run` does: DIR/timeseries.csv and DIR/summary.json (DIR created if needed).
 void WriteFlightFiles(const std::filesystem::path& dir, const FlightOutcome& outcome);
+
+/// The name a study gives a controller or scenario (its folder and table row): `stem`, or stem_2, stem_3 ... when
+/// `used` already holds it; the name returned is added to `used`.
+std::string UniqueName(const std::string& stem, std::set<std::string>* used);
 
 /// Progress of a running study, passed to RunnerOptions::progress.
 struct Progress {
