@@ -6,14 +6,15 @@
 
 #include "helitrack/math/chi_square.hpp"
 #include "helitrack/math/rotation.hpp"
+#include "helitrack/math/second_order_moments.hpp"
 #include "helitrack/math/validation.hpp"
 
 namespace helitrack {
 namespace {
 
-using Vec16 = Eigen::Matrix<double, ErrorStateEkf::kErrorStates, 1>;
-using Mat16x3 = Eigen::Matrix<double, ErrorStateEkf::kErrorStates, 3>;
-using Mat16x1 = Eigen::Matrix<double, ErrorStateEkf::kErrorStates, 1>;
+using Vec17 = Eigen::Matrix<double, ErrorStateEkf::kErrorStates, 1>;
+using Mat17x3 = Eigen::Matrix<double, ErrorStateEkf::kErrorStates, 3>;
+using Mat17x1 = Eigen::Matrix<double, ErrorStateEkf::kErrorStates, 1>;
 
 /// Exp of a rotation vector as a unit quaternion.
 Eigen::Quaterniond QuaternionExp(const Vec3& rotation_vector) {
@@ -28,6 +29,33 @@ Eigen::Quaterniond QuaternionExp(const Vec3& rotation_vector) {
 bool Finite(const ImuSample& s) { return std::isfinite(s.time_s) && s.gyro_radps.allFinite() && s.accel_mps2.allFinite(); }
 
 }  // namespace
+
+HeadingSensitivity AzimuthOfRotatedVector(const Vec3& a) {
+  // q(x) = Exp(x) a = a + x x a + x x (x x a) / 2 + O(|x|^3), so dq/dx = -[a]x and, with
+  // x x (x x a) = x (x . a) - a |x|^2, d2 q_k / dx_i dx_j = (d_ki a_j + d_kj a_i) / 2 - a_k d_ij.
+  // psi = atan2(q_y, q_x) has gradient g = (-q_y, q_x, 0) / rho^2 (g . a = 0) and Hessian H_psi below; the chain rule
+  // gives gradient [a]x g = a x g and Hessian -[a]x H_psi [a]x + (g a^T + a g^T) / 2.
+  const double rho2 = a.x() * a.x() + a.y() * a.y();
+  const Vec3 g(-a.y() / rho2, a.x() / rho2, 0.0);
+  Mat3 h_psi = Mat3::Zero();
+  h_psi(0, 0) = 2.0 * a.x() * a.y() / (rho2 * rho2);
+  h_psi(1, 1) = -h_psi(0, 0);
+  h_psi(0, 1) = h_psi(1, 0) = (a.y() * a.y() - a.x() * a.x()) / (rho2 * rho2);
+  const Mat3 a_skew = Skew(a);
+  HeadingSensitivity s;
+  s.gradient = a.cross(g);
+  s.hessian = -a_skew * h_psi * a_skew + 0.5 * (g * a.transpose() + a * g.transpose());
+  return s;
+}
+
+HeadingSensitivity MagnetometerHeadingSensitivity(const Vec3& field_ned) {
+  // nu = az(m) - az(Exp(-dtheta) m): the azimuth's gradient as is, its Hessian negated.
+  HeadingSensitivity s = AzimuthOfRotatedVector(field_ned);
+  s.hessian = -s.hessian;
+  return s;
+}
+
+HeadingSensitivity YawSensitivity(const Mat3& body_to_ned) { return AzimuthOfRotatedVector(body_to_ned.col(0)); }
 
 const char* ToString(EstimatorStatus s) {
   switch (s) {
@@ -231,25 +259,66 @@ void ErrorStateEkf::FeedImu(const ImuSample& sample) noexcept {
 void ErrorStateEkf::Align(const ImuSample& newest) noexcept {
   const double n = static_cast<double>(align_count_);
   const Vec3 f = align_accel_sum_ / n;
-  const double g = settings_.gravity_mps2;
-  // At rest f = R^T (-g e3) = -g (-sin theta, sin phi cos theta, cos phi cos theta).
-  const double roll = std::atan2(-f.y(), -f.z());
-  const double pitch = std::atan2(f.x(), std::hypot(f.y(), f.z()));
-  double yaw = 0.0;
-  const Mat3 tilt = RotationBodyToNed(Vec3(roll, pitch, 0.0));
-  double yaw_sigma = settings_.yaw_sigma_rad;
   const Vec3& field = settings_.magnetic_field_ned_t;
   const double declination = std::atan2(field.y(), field.x());
-  if (settings_.heading == HeadingAiding::kMagnetometer) {
-    const Vec3 level = tilt * mag_.Back().field_body_t;  // = Rz(psi)^T m_ned
-    yaw = WrapAngle(declination + std::atan2(-level.y(), level.x()));
-    yaw_sigma = settings_.magnetometer_sigma_t / field.head<2>().norm();
-  } else {
-    yaw = yaw_.Back().yaw_rad;
-  }
-  const Mat3 r = RotationBodyToNed(Vec3(roll, pitch, yaw));
+  const bool magnetometer = settings_.heading == HeadingAiding::kMagnetometer;
+  // The attitude read from a mean specific force at rest and a heading reading (the body field, or a yaw in
+  // heading.x()): exact for an unbiased, noise-free pair. At rest f = R^T (-g e3) = -g (-sin theta, sin phi cos theta,
+  // cos phi cos theta); the field levelled by roll and pitch is Rz(psi)^T m_ned.
+  const auto attitude_read = [&](const Vec3& specific_force, const Vec3& heading) -> Mat3 {
+    const double roll = std::atan2(-specific_force.y(), -specific_force.z());
+    const double pitch = std::atan2(specific_force.x(), std::hypot(specific_force.y(), specific_force.z()));
+    double yaw = heading.x();
+    if (magnetometer) {
+      const Vec3 level = RotationBodyToNed(Vec3(roll, pitch, 0.0)) * heading;
+      yaw = declination + std::atan2(-level.y(), level.x());
+    }
+    return RotationBodyToNed(Vec3(roll, pitch, WrapAngle(yaw)));
+  };
+  const Vec3 heading_read = magnetometer ? mag_.Back().field_body_t : Vec3(yaw_.Back().yaw_rad, 0.0, 0.0);
+  const Mat3 r_read = attitude_read(f, heading_read);
+  const HeadingSensitivity heading = magnetometer ? MagnetometerHeadingSensitivity(field) : YawSensitivity(r_read);
+  // The alignment's errors as an exact function of what it cannot see, x = (accelerometer bias, the mean's noise,
+  // the heading reading's noise), for a vehicle at the attitude read: the readings it would take, the attitude it
+  // would read from them, that attitude's error dtheta (R_true = Exp(dtheta) R) and the curvature c of the heading
+  // a later noise-free sample would show (kHeadingCurvature). The bias tilts the attitude (~1 deg) and, through the
+  // magnetic dip, turns the heading (~2 deg); their product is a second-order error of the tilt-bias relation ten
+  // times the mean's noise, so the moments are taken to second order (SecondOrderMomentsOf): to first order the
+  // filter would take that relation for exact and the bias's later separation from the tilt for precise.
+  const Vec3 f_true = r_read.transpose() * Vec3(0.0, 0.0, -settings_.gravity_mps2);
+  const Vec3 heading_true = magnetometer ? (r_read.transpose() * field).eval() : heading_read;
+  const double yaw_true = std::atan2(r_read(1, 0), r_read(0, 0));
+  using Vec9 = Eigen::Matrix<double, 9, 1>;
+  using Vec4 = Eigen::Matrix<double, 4, 1>;
+  const auto errors = [&](const Vec9& x) -> Vec4 {
+    const Mat3 r_est = attitude_read(f_true + x.head<3>() + x.segment<3>(3), heading_true + x.tail<3>());
+    const Eigen::AngleAxisd rotation(Eigen::Quaterniond(r_read * r_est.transpose()));
+    const Vec3 dtheta = rotation.angle() * rotation.axis();
+    double innovation = 0.0;
+    if (magnetometer) {
+      const Vec3 predicted = r_est * r_read.transpose() * field;
+      innovation = WrapAngle(declination - std::atan2(predicted.y(), predicted.x()));
+    } else {
+      innovation = WrapAngle(yaw_true - std::atan2(r_est(1, 0), r_est(0, 0)));
+    }
+    Vec4 y;
+    y << dtheta, innovation - heading.gradient.dot(dtheta);
+    return y;
+  };
+  const double fs = 1.0 / settings_.imu_period_s;
+  const double accel_mean_sigma = settings_.accel_noise_density_mps2_rthz * std::sqrt(fs / n);
+  const double gyro_mean_var = settings_.gyro_noise_density_radps_rthz * settings_.gyro_noise_density_radps_rthz * fs / n;
+  const double bias_sigma = settings_.accel_bias_initial_sigma_mps2;
+  Vec9 sigma;
+  sigma << Vec3::Constant(bias_sigma), Vec3::Constant(accel_mean_sigma),
+      magnetometer ? Vec3::Constant(settings_.magnetometer_sigma_t) : Vec3(settings_.yaw_sigma_rad, 0.0, 0.0);
+  Eigen::Matrix<double, 4, 9> cross;
+  const SecondOrderMoments<4> moments = SecondOrderMomentsOf<9, 4>(errors, sigma, &cross);
+
   NavigationState x;
-  x.attitude = Eigen::Quaterniond(r).normalized();
+  // The error's mean (second order) taken up by the estimate, so that the error left is zero-mean.
+  x.attitude = (QuaternionExp(moments.mean.head<3>()) * Eigen::Quaterniond(r_read)).normalized();
+  const Mat3 r = x.attitude.toRotationMatrix();
   x.gyro_bias_radps = align_gyro_sum_ / n;  // at rest the gyro reads its bias (the NED frame here does not rotate)
   x.accel_bias_mps2.setZero();
   const Vec3 lever_to_cm = -settings_.imu_position_body_m;
@@ -262,39 +331,15 @@ void ErrorStateEkf::Align(const ImuSample& newest) noexcept {
   p.setZero();
   p.block<3, 3>(kP, kP) = settings_.gnss_position_sigma_m.array().square().matrix().asDiagonal();
   p.block<3, 3>(kV, kV) = settings_.gnss_velocity_sigma_mps.array().square().matrix().asDiagonal();
-  const double fs = 1.0 / settings_.imu_period_s;
-  const double accel_mean_var = settings_.accel_noise_density_mps2_rthz * settings_.accel_noise_density_mps2_rthz * fs / n;
-  const double gyro_mean_var = settings_.gyro_noise_density_radps_rthz * settings_.gyro_noise_density_radps_rthz * fs / n;
-  // The tilt absorbs the horizontal accelerometer bias: R_true (f - b_a) = -g e3 gives the tilt error
-  // tau = J R b_a / g + n (J = [[0 1 0], [-1 0 0], [0 0 0]], n the mean's noise). The heading is then read through
-  // that tilt: the alignment zeroes the heading innovation nu = h_theta . dtheta + n_yaw, so
-  // dtheta_z = -(h_x tau_x + h_y tau_y) + n_yaw (FuseMagnetometer, FuseYaw give h). Both correlations matter:
-  // without them the first heading update takes the tilt for known.
-  Mat3 j = Mat3::Zero();
-  j(0, 1) = 1.0;
-  j(1, 0) = -1.0;
-  Vec3 h_heading;
-  if (settings_.heading == HeadingAiding::kMagnetometer) {
-    const double bh2 = field.head<2>().squaredNorm();
-    h_heading = Vec3(-field.z() * field.x() / bh2, -field.z() * field.y() / bh2, 1.0);
-  } else {
-    const double c = r(0, 0) * r(0, 0) + r(1, 0) * r(1, 0);
-    h_heading = Vec3(-r(0, 0) * r(2, 0) / c, -r(1, 0) * r(2, 0) / c, 1.0);
-  }
-  Mat3 m = Mat3::Identity();  // dtheta = M tau + n_yaw e3
-  m(2, 0) = -h_heading.x();
-  m(2, 1) = -h_heading.y();
-  m(2, 2) = 0.0;
-  const Mat3 p_ba = Mat3::Identity() * settings_.accel_bias_initial_sigma_mps2 * settings_.accel_bias_initial_sigma_mps2;
-  const Mat3 t = j * r / g;
-  Mat3 tau_cov = t * p_ba * t.transpose();
-  tau_cov(0, 0) += accel_mean_var / (g * g);
-  tau_cov(1, 1) += accel_mean_var / (g * g);
-  p.block<3, 3>(kTheta, kTheta) = m * tau_cov * m.transpose();
-  p(kTheta + 2, kTheta + 2) += yaw_sigma * yaw_sigma;
-  p.block<3, 3>(kTheta, kBa) = m * t * p_ba;
-  p.block<3, 3>(kBa, kTheta) = (m * t * p_ba).transpose();
-  p.block<3, 3>(kBa, kBa) = p_ba;
+  p.block<3, 3>(kTheta, kTheta) = moments.covariance.topLeftCorner<3, 3>();
+  p.block<3, 3>(kTheta, kBa) = cross.topLeftCorner<3, 3>();
+  p.block<3, 3>(kBa, kTheta) = cross.topLeftCorner<3, 3>().transpose();
+  p.block<3, 3>(kBa, kBa) = Mat3::Identity() * bias_sigma * bias_sigma;
+  p.block<3, 1>(kTheta, kHeadingCurvature) = moments.covariance.topRightCorner<3, 1>();
+  p.block<1, 3>(kHeadingCurvature, kTheta) = moments.covariance.topRightCorner<3, 1>().transpose();
+  p.block<1, 3>(kHeadingCurvature, kBa) = cross.block<1, 3>(3, 0);
+  p.block<3, 1>(kBa, kHeadingCurvature) = cross.block<1, 3>(3, 0).transpose();
+  p(kHeadingCurvature, kHeadingCurvature) = moments.covariance(3, 3);
   // The mean rate has the white noise's sigma^2 / n and lags the bias's random walk by T / 3 of its variance.
   const double align_time = n * settings_.imu_period_s;
   const double gyro_walk_var =
@@ -341,6 +386,21 @@ void ErrorStateEkf::PropagateNominal(const ImuSample& s0, const ImuSample& s1, d
 void ErrorStateEkf::StepFilter(const ImuSample& s0, const ImuSample& s1) noexcept {
   const NavigationState before = filter_state_;
   PropagateNominal(s0, s1, settings_.gravity_mps2, &filter_state_);
+  // The velocity error to second order (R_true = Exp(dtheta) R, b_true = b + db, a = R (f - b)):
+  //   dv' = [dtheta]x a - R db + [dtheta]x^2 a / 2 - [dtheta]x R db.
+  // The quadratic terms' mean, (P_tt - tr(P_tt) I) a / 2 - E[dtheta x R db], is not zero while the tilt and the
+  // accelerometer bias are uncertain and correlated (the alignment ties them): the continuous-time Gaussian
+  // second-order filter adds it to the mean and leaves the covariance equation as it is (third moments vanish;
+  // Gelb 1974, 6.1). E[dtheta x u] = vex(D - D^T) with D = E[dtheta u^T] = P_theta,ba R^T.
+  const double dt = s1.time_s - s0.time_s;
+  const Mat3 r = before.attitude.toRotationMatrix();
+  const Vec3 a = r * (0.5 * (s0.accel_mps2 + s1.accel_mps2) - before.accel_bias_mps2);
+  const Mat3 p_tt = covariance_.block<3, 3>(kTheta, kTheta);
+  const Mat3 d = covariance_.block<3, 3>(kTheta, kBa) * r.transpose();
+  const Vec3 mean_accel =
+      0.5 * (p_tt * a - p_tt.trace() * a) - Vec3(d(1, 2) - d(2, 1), d(2, 0) - d(0, 2), d(0, 1) - d(1, 0));
+  filter_state_.velocity_ned_mps += mean_accel * dt;
+  filter_state_.position_ned_m += 0.5 * mean_accel * dt * dt;
   PropagateCovariance(before, s0, s1);
 }
 
@@ -431,14 +491,18 @@ bool ErrorStateEkf::GatedUpdate(const Eigen::Matrix<double, kErrorStates, M>& p_
   if (!(*nis <= gate)) return false;
   // K = P H^T S^-1;  dx = K nu;  P <- P - K S K^T = P - (P H^T) S^-1 (P H^T)^T.
   const Eigen::Matrix<double, M, kErrorStates> s_inv_hp = llt.solve(p_ht.transpose());
-  const Vec16 dx = p_ht * whitened;
+  const Vec17 dx = p_ht * whitened;
+  // The consider state keeps its variance (Schmidt): with its gain row zero, the Joseph form differs from
+  // P - K S K^T only there; its correlations with the estimated states update as usual.
+  const double curvature_var = covariance_(kHeadingCurvature, kHeadingCurvature);
   covariance_.noalias() -= p_ht * s_inv_hp;
   covariance_ = 0.5 * (covariance_ + covariance_.transpose()).eval();
+  covariance_(kHeadingCurvature, kHeadingCurvature) = curvature_var;
   InjectError(dx);
   return true;
 }
 
-void ErrorStateEkf::InjectError(const Vec16& dx) noexcept {
+void ErrorStateEkf::InjectError(const Vec17& dx) noexcept {
   NavigationState& x = filter_state_;
   x.position_ned_m += dx.segment<3>(kP);
   x.velocity_ned_mps += dx.segment<3>(kV);
@@ -446,6 +510,7 @@ void ErrorStateEkf::InjectError(const Vec16& dx) noexcept {
   x.accel_bias_mps2 += dx.segment<3>(kBa);
   x.gyro_bias_radps += dx.segment<3>(kBg);
   x.baro_offset_m += dx(kBaro);
+  // dx(kHeadingCurvature) is not injected: a consider state has no estimate.
   // The reset Jacobian I - [dtheta/2]x of the attitude block is left out: dtheta is small after every update.
 }
 
@@ -461,7 +526,7 @@ void ErrorStateEkf::FuseGnss(const GnssSample& gnss) noexcept {
     const Vec3 r_lever = r * lever;
     const Mat3 h_theta = -Skew(r_lever);
     const Vec3 innovation = gnss.position_ned_m - (x.position_ned_m + r_lever);
-    const Mat16x3 p_ht = p.middleCols<3>(kP) + p.middleCols<3>(kTheta) * h_theta.transpose();
+    const Mat17x3 p_ht = p.middleCols<3>(kP) + p.middleCols<3>(kTheta) * h_theta.transpose();
     Mat3 s = p_ht.middleRows<3>(kP) + h_theta * p_ht.middleRows<3>(kTheta);
     s.diagonal() += settings_.gnss_position_sigma_m.array().square().matrix();
     last_position_innovation_ = innovation;
@@ -489,7 +554,7 @@ void ErrorStateEkf::FuseGnss(const GnssSample& gnss) noexcept {
     const Mat3 h_bg = r_now * Skew(lever);
     const Vec3 innovation = gnss.velocity_ned_mps - (filter_state_.velocity_ned_mps + v_lever);
     const Covariance& pc = covariance_;
-    const Mat16x3 p_ht = pc.middleCols<3>(kV) + pc.middleCols<3>(kTheta) * h_theta.transpose() +
+    const Mat17x3 p_ht = pc.middleCols<3>(kV) + pc.middleCols<3>(kTheta) * h_theta.transpose() +
                          pc.middleCols<3>(kBg) * h_bg.transpose();
     Mat3 s = p_ht.middleRows<3>(kV) + h_theta * p_ht.middleRows<3>(kTheta) + h_bg * p_ht.middleRows<3>(kBg);
     s.diagonal() += settings_.gnss_velocity_sigma_mps.array().square().matrix();
@@ -518,12 +583,10 @@ void ErrorStateEkf::FuseMagnetometer(const MagnetometerSample& mag) noexcept {
   //   nu = dtheta_z - m_D (m_N dtheta_x + m_E dtheta_y) / B_h^2:
   // through the vertical field the heading also sees the tilt. sigma = sigma_mag / B_h.
   const Vec3& m = settings_.magnetic_field_ned_t;
-  const double bh2 = m.head<2>().squaredNorm();
   const Vec3 predicted = filter_state_.attitude * mag.field_body_t;
   const double declination = std::atan2(m.y(), m.x());
   const double innovation = WrapAngle(declination - std::atan2(predicted.y(), predicted.x()));
-  const Vec3 h_theta(-m.z() * m.x() / bh2, -m.z() * m.y() / bh2, 1.0);
-  FuseHeading(innovation, h_theta, settings_.magnetometer_sigma_t / std::sqrt(bh2));
+  FuseHeading(innovation, MagnetometerHeadingSensitivity(m), settings_.magnetometer_sigma_t / m.head<2>().norm());
 }
 
 void ErrorStateEkf::FuseYaw(double yaw_innovation_rad, double sigma_rad) noexcept {
@@ -532,15 +595,36 @@ void ErrorStateEkf::FuseYaw(double yaw_innovation_rad, double sigma_rad) noexcep
   const Mat3 r = filter_state_.attitude.toRotationMatrix();
   const double c = r(0, 0) * r(0, 0) + r(1, 0) * r(1, 0);
   if (!(c > 1e-6)) return;  // pitch near +-90 deg: yaw undefined
-  FuseHeading(yaw_innovation_rad, Vec3(-r(0, 0) * r(2, 0) / c, -r(1, 0) * r(2, 0) / c, 1.0), sigma_rad);
+  FuseHeading(yaw_innovation_rad, YawSensitivity(r), sigma_rad);
 }
 
-void ErrorStateEkf::FuseHeading(double innovation_rad, const Vec3& h_theta, double sigma_rad) noexcept {
-  const Mat16x1 p_ht = covariance_.middleCols<3>(kTheta) * h_theta;
+void ErrorStateEkf::SetHeadingCurvatureVariance(const HeadingSensitivity& sensitivity) noexcept {
+  // c = dtheta^T Q dtheta / 2 - tr(Q P) / 2 of a zero-mean Gaussian dtheta has variance tr(Q P Q P) / 2 (Isserlis)
+  // and no correlation with dtheta (odd moments). As the tilt is learnt the same realisation shrinks: scale c, i.e.
+  // its row and column, to the variance of the current P rather than draw a new one.
+  const Mat3 p_theta = covariance_.block<3, 3>(kTheta, kTheta);
+  const Mat3 qp = sensitivity.hessian * p_theta;
+  const double variance = 0.5 * (qp * qp).trace();
+  const double previous = covariance_(kHeadingCurvature, kHeadingCurvature);
+  if (previous > 0.0) {
+    const double scale = std::sqrt(variance / previous);
+    covariance_.col(kHeadingCurvature) *= scale;
+    covariance_.row(kHeadingCurvature) *= scale;
+  }
+  covariance_(kHeadingCurvature, kHeadingCurvature) = variance;
+}
+
+void ErrorStateEkf::FuseHeading(double innovation_rad, const HeadingSensitivity& sensitivity,
+                                double sigma_rad) noexcept {
+  // To second order nu = h . dtheta + c + tr(Q P) / 2 + n: H = [h on theta, 1 on c] and the innovation's mean
+  // tr(Q P) / 2 removed (the Gaussian second-order filter, Gelb 1974, 6.1; its variance term is c's).
+  SetHeadingCurvatureVariance(sensitivity);
+  const Vec3& h_theta = sensitivity.gradient;
+  const Mat17x1 p_ht = covariance_.middleCols<3>(kTheta) * h_theta + covariance_.col(kHeadingCurvature);
   Eigen::Matrix<double, 1, 1> s;
-  s(0, 0) = h_theta.dot(p_ht.segment<3>(kTheta)) + sigma_rad * sigma_rad;
+  s(0, 0) = h_theta.dot(p_ht.segment<3>(kTheta)) + p_ht(kHeadingCurvature) + sigma_rad * sigma_rad;
   Eigen::Matrix<double, 1, 1> nu;
-  nu(0, 0) = innovation_rad;
+  nu(0, 0) = innovation_rad - 0.5 * (sensitivity.hessian * covariance_.block<3, 3>(kTheta, kTheta)).trace();
   double nis = 0.0;
   if (GatedUpdate<1>(p_ht, s, nu, &nis)) {
     ++counters_.heading_fused;
@@ -554,7 +638,7 @@ void ErrorStateEkf::FuseBaro(const BaroSample& baro) noexcept {
   const Mat3 r = filter_state_.attitude.toRotationMatrix();
   const Vec3 r_lever = r * -settings_.imu_position_body_m;
   const Vec3 h_theta = Skew(r_lever).row(2).transpose();
-  const Mat16x1 p_ht = -covariance_.col(kP + 2) + covariance_.middleCols<3>(kTheta) * h_theta + covariance_.col(kBaro);
+  const Mat17x1 p_ht = -covariance_.col(kP + 2) + covariance_.middleCols<3>(kTheta) * h_theta + covariance_.col(kBaro);
   Eigen::Matrix<double, 1, 1> s;
   s(0, 0) = -p_ht(kP + 2) + h_theta.dot(p_ht.segment<3>(kTheta)) + p_ht(kBaro) +
             settings_.baro_sigma_m * settings_.baro_sigma_m;

@@ -6,7 +6,10 @@
 #include <Eigen/Cholesky>
 #include <algorithm>
 #include <cmath>
+#include <cstdio>
+#include <cstdlib>
 #include <functional>
+#include <string>
 #include <vector>
 
 #include "helitrack/control/error_state_ekf.hpp"
@@ -102,7 +105,13 @@ void FlyFilter(const RunOptions& o, const test::AnalyticFlight& flight = test::A
     while (gnss.PopArrived(t, &g)) {
       if (!o.corrupt_gnss || o.corrupt_gnss(&g)) ekf.FeedGnss(g);
     }
-    if (k % heading_every == 0) ekf.FeedMagnetometer(heading.SampleMagnetometer(t, truth.body_to_ned));
+    if (k % heading_every == 0) {
+      if (s.heading.type == HeadingSensorType::kMagnetometer) {
+        ekf.FeedMagnetometer(heading.SampleMagnetometer(t, truth.body_to_ned));
+      } else {
+        ekf.FeedYaw(heading.SampleYaw(t, truth.euler_rad.z()));
+      }
+    }
     if (k % baro_every == 0) ekf.FeedBaro(baro.Sample(t, truth.position_ned_m.z()));
     ekf.FeedImu(imu.Sample(t, test::ToImuTruth(truth)));
     EstimatorOutput out;
@@ -139,14 +148,12 @@ TEST(ErrorStateEkf, AlignsAtRestThenReportsOk) {
   EXPECT_NEAR((out.gyro_bias_radps - imu.gyro_bias_radps()).norm(), 0.0, 2e-4);
 }
 
-// Average NEES over Monte Carlo runs at fixed times, and the GNSS NIS over all updates. With N runs, N * ANEES ~
-// chi2(N k) if the filter is consistent (Bar-Shalom, Li, Kirubarajan 2001, 5.4.2). Checked from 8 s on: in the first
-// ~6 s after alignment the attitude ANEES is above its interval (about 13 at 2 s, 9 at 6 s; docs/sensing.md), the
-// linearisation error of the 2-3 deg heading error that the accelerometer's turn-on bias puts into the alignment.
+// Average NEES over Monte Carlo runs at fixed times, and the GNSS NIS over all updates from the alignment on. With N
+// runs, N * ANEES ~ chi2(N k) if the filter is consistent (Bar-Shalom, Li, Kirubarajan 2001, 5.4.2). The NEES here
+// over the long run, 8 to 19.5 s; ConsistentFromAlignment* below check the first 8 s with 32 runs.
 TEST(ErrorStateEkf, MonteCarloNeesAndNisInsideTheir95PercentIntervals) {
   constexpr int kRuns = 16;
   constexpr double kDuration = 20.0;
-  constexpr double kSteadyFromS = 8.0;
   const std::vector<double> checks = {8.0, 10.0, 12.0, 14.0, 16.0, 18.0, 19.5};
   SensorSettings sensors = RtkSensors();
   sensors.imu.position_body_m = Vec3(0.1, -0.05, 0.15);  // the lever arm is part of the model being checked
@@ -161,7 +168,7 @@ TEST(ErrorStateEkf, MonteCarloNeesAndNisInsideTheir95PercentIntervals) {
     std::size_t next = 0;
     o.observe = [&](ErrorStateEkf& ekf, double) {
       double pn = 0.0, vn = 0.0;
-      if (ekf.TakeGnssNis(&pn, &vn) && ekf.filter_time_s() > kSteadyFromS) {
+      if (ekf.TakeGnssNis(&pn, &vn)) {
         nis_position_sum += pn;
         nis_velocity_sum += vn;
         ++nis_count;
@@ -200,14 +207,13 @@ TEST(ErrorStateEkf, MonteCarloNeesAndNisInsideTheir95PercentIntervals) {
   EXPECT_LT(nis_velocity_sum, ChiSquareQuantile(0.975, 3.0 * m));
 }
 
-// The attitude ANEES of the 20 mg turn-on accelerometer bias is above its interval for the first seconds
-// (MonteCarloNeesAndNisInsideTheir95PercentIntervals checks from 8 s). The cause is the linearisation, not the
-// alignment's covariance: at rest the bias tilts the aligned attitude by ~1 deg and, through the magnetic dip, the
-// heading by ~2 deg; the magnetometer's 15 nT (6e-4 rad of heading) is then finer than the second-order term of
-// the heading's dependence on that tilt (~1e-3 rad), fused 50 times a second as if independent, and the bias's
-// separation from the tilt in the first seconds of motion is linearised around the same errors. Without the turn-on
-// bias (the filter still assuming its 20 mg spread) the same filter and flight are consistent from 0.2 s on.
-// Both cases' ANEES are recorded (--gtest_output=xml) for docs/sensing.md.
+// Consistency from the alignment on, with the datasheet's 20 mg turn-on accelerometer bias. At rest the bias tilts
+// the aligned attitude by ~1 deg and, through the magnetic dip, the heading by ~2 deg; their product and the
+// heading's curvature in the tilt (~1e-3 rad) are larger than the magnetometer's heading noise (6e-4 rad, fused 50
+// times a second). To first order the attitude ANEES was 17 at 0.2 s, 48 at 1 s and 6.5 at 6 s
+// against [2.21, 3.91]; the second-order alignment, the heading-curvature consider state and the velocity's
+// second-order mean (error_state_ekf.cpp) are what this test holds. Each case's ANEES is recorded
+// (--gtest_output=xml) for docs/sensing.md.
 std::vector<Vec3> AneesFromAlignment(const SensorSettings& sensors, const std::vector<double>& checks, int runs) {
   std::vector<Vec3> sum(checks.size(), Vec3::Zero());
   for (int run = 0; run < runs; ++run) {
@@ -227,31 +233,52 @@ std::vector<Vec3> AneesFromAlignment(const SensorSettings& sensors, const std::v
   return sum;
 }
 
-TEST(ErrorStateEkf, WithoutATurnOnAccelBiasTheFilterIsConsistentFromAlignment) {
-  constexpr int kRuns = 32;
-  const std::vector<double> checks = {0.2, 0.5, 1.0, 2.0, 3.0, 4.0, 6.0};
-  SensorSettings sensors = RtkSensors();
-  sensors.imu.position_body_m = Vec3(0.1, -0.05, 0.15);
-  SensorSettings no_bias = sensors;
-  no_bias.imu.accel_bias_turn_on_sigma_mps2 = 0.0;
-  const std::vector<Vec3> exact = AneesFromAlignment(no_bias, checks, kRuns);
-  const std::vector<Vec3> biased = AneesFromAlignment(sensors, checks, kRuns);
+// ANEES of (position, velocity, attitude) at every check, 32 runs: of the 3 x 10 checks at 95 % each expect 1.5
+// outside; at most 3 may be (P(> 3) ~ 6 %). HELITRACK_NEES_RUNS=N runs N instead (the intervals narrow as 1 / sqrt N;
+// docs/sensing.md quotes 128).
+void ExpectConsistentFromAlignment(const SensorSettings& sensors, const std::string& name) {
+  const char* runs_env = std::getenv("HELITRACK_NEES_RUNS");
+  const int kRuns = runs_env != nullptr ? std::max(1, std::atoi(runs_env)) : 32;
+  const std::vector<double> checks = {0.2, 0.5, 1.0, 2.0, 3.0, 4.0, 5.0, 6.0, 7.0, 8.0};
+  const std::vector<Vec3> anees = AneesFromAlignment(sensors, checks, kRuns);
   const double low = ChiSquareQuantile(0.025, 3.0 * kRuns) / kRuns;
   const double high = ChiSquareQuantile(0.975, 3.0 * kRuns) / kRuns;
   int outside = 0;
-  double biased_attitude_max = 0.0;
+  std::string table;
   for (std::size_t i = 0; i < checks.size(); ++i) {
-    for (int j = 0; j < 3; ++j) outside += exact[i][j] < low || exact[i][j] > high;
-    biased_attitude_max = std::max(biased_attitude_max, biased[i].z());
-    const auto text = [](const Vec3& a) {
-      return std::to_string(a.x()) + " " + std::to_string(a.y()) + " " + std::to_string(a.z());
-    };
-    RecordProperty("anees_at_" + std::to_string(checks[i]), "no turn-on bias: " + text(exact[i]) +
-                                                                "; 20 mg: " + text(biased[i]));
+    for (int j = 0; j < 3; ++j) outside += anees[i][j] < low || anees[i][j] > high;
+    char row[96];
+    std::snprintf(row, sizeof(row), "%.1f s: %.2f %.2f %.2f; ", checks[i], anees[i].x(), anees[i].y(), anees[i].z());
+    table += row;
+    // Far outside at any one check is a defect whatever the count: 1.5 x the bound is P < 1e-6 for a consistent
+    // filter.
+    EXPECT_LT(anees[i].maxCoeff(), 1.5 * high) << name << " at " << checks[i] << " s";
   }
-  EXPECT_LE(outside, 3) << "interval [" << low << ", " << high << "]";  // 21 checks at 95 % each
-  // The transient the bias causes is real (not an artefact of the check): far outside the interval.
-  EXPECT_GT(biased_attitude_max, 3.0 * high);
+  ::testing::Test::RecordProperty("anees_" + name, table);
+  EXPECT_LE(outside, 3) << name << ": interval [" << low << ", " << high << "]; " << table;
+}
+
+SensorSettings WithLeverArm(SensorSettings s) {
+  s.imu.position_body_m = Vec3(0.1, -0.05, 0.15);  // the lever arm is part of the model being checked
+  return s;
+}
+
+TEST(ErrorStateEkf, ConsistentFromAlignmentWithTheTurnOnAccelBias) {
+  ExpectConsistentFromAlignment(WithLeverArm(RtkSensors()), "magnetometer_20mg");
+}
+
+TEST(ErrorStateEkf, ConsistentFromAlignmentWithoutATurnOnAccelBias) {
+  SensorSettings no_bias = WithLeverArm(RtkSensors());
+  no_bias.imu.accel_bias_turn_on_sigma_mps2 = 0.0;  // the filter still assumes its 20 mg spread
+  ExpectConsistentFromAlignment(no_bias, "magnetometer_no_bias");
+}
+
+TEST(ErrorStateEkf, ConsistentFromAlignmentWithADualAntennaYaw) {
+  // The heading read directly (no dip): its curvature in the tilt is the yaw's of a tilted x axis.
+  SensorSettings yaw = WithLeverArm(RtkSensors());
+  yaw.heading.type = HeadingSensorType::kGnssYaw;
+  yaw.heading.yaw_noise_rad = 0.0070;  // the filter's default yaw_sigma_rad
+  ExpectConsistentFromAlignment(yaw, "gnss_yaw_20mg");
 }
 
 TEST(ErrorStateEkf, BiasEstimatesConvergeToTheInjectedBiases) {

@@ -130,14 +130,38 @@ class Ring {
   int size_ = 0;
 };
 
+/// A heading measurement to second order in the attitude error dtheta (R_true = Exp(dtheta) R):
+/// innovation = gradient . dtheta + dtheta^T hessian dtheta / 2 + noise.
+struct HeadingSensitivity {
+  Vec3 gradient = Vec3::Zero();
+  Mat3 hessian = Mat3::Zero();
+};
+
+/// The azimuth atan2(q_y, q_x) of q(x) = Exp(x) a, to second order in the rotation vector x at 0 (a with a
+/// horizontal part). Both heading aids are such an azimuth: the magnetometer's of the Earth field seen through the
+/// estimated attitude (a = m, x = -dtheta), the dual-antenna yaw's of the body x axis (a = R e1, x = dtheta).
+HeadingSensitivity AzimuthOfRotatedVector(const Vec3& a);
+
+/// The magnetometer's heading innovation nu = az(m) - az(R m_b) with R m_b = Exp(-dtheta) m (m the Earth field, NED).
+HeadingSensitivity MagnetometerHeadingSensitivity(const Vec3& field_ned);
+
+/// The dual-antenna yaw innovation nu = az(R_true e1) - az(R e1) with R_true e1 = Exp(dtheta) R e1.
+HeadingSensitivity YawSensitivity(const Mat3& body_to_ned);
+
 class ErrorStateEkf final : public StateEstimator {
  public:
-  static constexpr int kErrorStates = 16;
+  /// 16 estimated error states and one consider state (kHeadingCurvature, below).
+  static constexpr int kErrorStates = 17;
   static constexpr int kImuCapacity = 256;  ///< IMU samples in the horizon ring
   static constexpr int kAidingCapacity = 64;
   using Covariance = Eigen::Matrix<double, kErrorStates, kErrorStates>;
   // Offsets of the error-state blocks.
   static constexpr int kP = 0, kV = 3, kTheta = 6, kBa = 9, kBg = 12, kBaro = 15;
+  /// The heading measurement's second-order error in the attitude error, c = dtheta^T Q dtheta / 2 - tr(Q P) / 2
+  /// (HeadingSensitivity): a consider state (Schmidt), never estimated nor injected. It persists while the tilt is
+  /// uncertain, so fusing the heading 50 times a second as if its error were white would take the heading for
+  /// known far beyond what the tilt allows; its variance is tr(Q P Q P) / 2 at every heading update.
+  static constexpr int kHeadingCurvature = 16;
 
   /// `settings` must pass ValidateErrorStateEkfSettings.
   explicit ErrorStateEkf(const ErrorStateEkfSettings& settings);
@@ -178,7 +202,8 @@ class ErrorStateEkf final : public StateEstimator {
   void FuseGnss(const GnssSample& gnss) noexcept;
   void FuseMagnetometer(const MagnetometerSample& mag) noexcept;
   void FuseYaw(double yaw_innovation_rad, double sigma_rad) noexcept;
-  void FuseHeading(double innovation_rad, const Vec3& h_theta, double sigma_rad) noexcept;
+  void FuseHeading(double innovation_rad, const HeadingSensitivity& sensitivity, double sigma_rad) noexcept;
+  void SetHeadingCurvatureVariance(const HeadingSensitivity& sensitivity) noexcept;
   void FuseBaro(const BaroSample& baro) noexcept;
   template <int M>
   bool GatedUpdate(const Eigen::Matrix<double, kErrorStates, M>& p_ht, const Eigen::Matrix<double, M, M>& s,
