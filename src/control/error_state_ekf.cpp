@@ -511,7 +511,9 @@ void ErrorStateEkf::InjectError(const Vec17& dx) noexcept {
   x.gyro_bias_radps += dx.segment<3>(kBg);
   x.baro_offset_m += dx(kBaro);
   // dx(kHeadingCurvature) is not injected: a consider state has no estimate.
-  // The reset Jacobian I - [dtheta/2]x of the attitude block is left out: dtheta is small after every update.
+  // The reset Jacobian of the attitude block, G = I + [dtheta / 2]x for this global error (Sola 2017, 7.2), is left
+  // out: tried with the second-order pieces above it made the early consistency worse, not better (docs/sensing.md,
+  // Limitations), so some second-order term it would have to be matched with is still missing.
 }
 
 void ErrorStateEkf::FuseGnss(const GnssSample& gnss) noexcept {
