@@ -116,7 +116,8 @@ ErrorStateEkf::ErrorStateEkf(const ErrorStateEkfSettings& settings)
     : settings_(settings),
       gate_1dof_(ChiSquareQuantile(settings.gate_probability, 1.0)),
       gate_3dof_(ChiSquareQuantile(settings.gate_probability, 3.0)),
-      horizon_samples_(static_cast<int>(std::lround(settings.fusion_horizon_s / settings.imu_period_s))) {
+      horizon_samples_(static_cast<int>(std::lround(settings.fusion_horizon_s / settings.imu_period_s))),
+      magnetometer_sensitivity_(MagnetometerHeadingSensitivity(settings.magnetic_field_ned_t)) {
   Reset();
 }
 
@@ -277,7 +278,7 @@ void ErrorStateEkf::Align(const ImuSample& newest) noexcept {
   };
   const Vec3 heading_read = magnetometer ? mag_.Back().field_body_t : Vec3(yaw_.Back().yaw_rad, 0.0, 0.0);
   const Mat3 r_read = attitude_read(f, heading_read);
-  const HeadingSensitivity heading = magnetometer ? MagnetometerHeadingSensitivity(field) : YawSensitivity(r_read);
+  const HeadingSensitivity heading = magnetometer ? magnetometer_sensitivity_ : YawSensitivity(r_read);
   // The alignment's errors as an exact function of what it cannot see, x = (accelerometer bias, the mean's noise,
   // the heading reading's noise), for a vehicle at the attitude read: the readings it would take, the attitude it
   // would read from them, that attitude's error dtheta (R_true = Exp(dtheta) R) and the curvature c of the heading
@@ -394,22 +395,21 @@ void ErrorStateEkf::StepFilter(const ImuSample& s0, const ImuSample& s1) noexcep
   // Gelb 1974, 6.1). E[dtheta x u] = vex(D - D^T) with D = E[dtheta u^T] = P_theta,ba R^T.
   const double dt = s1.time_s - s0.time_s;
   const Mat3 r = before.attitude.toRotationMatrix();
-  const Vec3 a = r * (0.5 * (s0.accel_mps2 + s1.accel_mps2) - before.accel_bias_mps2);
+  const Vec3 a = r * (0.5 * (s0.accel_mps2 + s1.accel_mps2) - before.accel_bias_mps2);  // also F's (header)
   const Mat3 p_tt = covariance_.block<3, 3>(kTheta, kTheta);
   const Mat3 d = covariance_.block<3, 3>(kTheta, kBa) * r.transpose();
   const Vec3 mean_accel =
       0.5 * (p_tt * a - p_tt.trace() * a) - Vec3(d(1, 2) - d(2, 1), d(2, 0) - d(0, 2), d(0, 1) - d(1, 0));
   filter_state_.velocity_ned_mps += mean_accel * dt;
   filter_state_.position_ned_m += 0.5 * mean_accel * dt * dt;
-  PropagateCovariance(before, s0, s1);
+  PropagateCovariance(r, a, s0, s1);
 }
 
-void ErrorStateEkf::PropagateCovariance(const NavigationState& x, const ImuSample& s0, const ImuSample& s1) noexcept {
+void ErrorStateEkf::PropagateCovariance(const Mat3& r, const Vec3& specific_force_ned, const ImuSample& s0,
+                                        const ImuSample& s1) noexcept {
   const double dt = s1.time_s - s0.time_s;
-  const Mat3 r = x.attitude.toRotationMatrix();
-  const Vec3 f = 0.5 * (s0.accel_mps2 + s1.accel_mps2) - x.accel_bias_mps2;
   // Non-identity blocks of F = I + A dt (header): rows v and theta.
-  const Mat3 f_v_theta = -Skew(r * f) * dt;
+  const Mat3 f_v_theta = -Skew(specific_force_ned) * dt;
   const Mat3 f_v_ba = -r * dt;
   const Mat3 f_theta_bg = -r * dt;
   Covariance& p = covariance_;
@@ -588,7 +588,7 @@ void ErrorStateEkf::FuseMagnetometer(const MagnetometerSample& mag) noexcept {
   const Vec3 predicted = filter_state_.attitude * mag.field_body_t;
   const double declination = std::atan2(m.y(), m.x());
   const double innovation = WrapAngle(declination - std::atan2(predicted.y(), predicted.x()));
-  FuseHeading(innovation, MagnetometerHeadingSensitivity(m), settings_.magnetometer_sigma_t / m.head<2>().norm());
+  FuseHeading(innovation, magnetometer_sensitivity_, settings_.magnetometer_sigma_t / m.head<2>().norm());
 }
 
 void ErrorStateEkf::FuseYaw(double yaw_innovation_rad, double sigma_rad) noexcept {
@@ -600,13 +600,10 @@ void ErrorStateEkf::FuseYaw(double yaw_innovation_rad, double sigma_rad) noexcep
   FuseHeading(yaw_innovation_rad, YawSensitivity(r), sigma_rad);
 }
 
-void ErrorStateEkf::SetHeadingCurvatureVariance(const HeadingSensitivity& sensitivity) noexcept {
+void ErrorStateEkf::SetHeadingCurvatureVariance(double variance) noexcept {
   // c = dtheta^T Q dtheta / 2 - tr(Q P) / 2 of a zero-mean Gaussian dtheta has variance tr(Q P Q P) / 2 (Isserlis)
   // and no correlation with dtheta (odd moments). As the tilt is learnt the same realisation shrinks: scale c, i.e.
   // its row and column, to the variance of the current P rather than draw a new one.
-  const Mat3 p_theta = covariance_.block<3, 3>(kTheta, kTheta);
-  const Mat3 qp = sensitivity.hessian * p_theta;
-  const double variance = 0.5 * (qp * qp).trace();
   const double previous = covariance_(kHeadingCurvature, kHeadingCurvature);
   if (previous > 0.0) {
     const double scale = std::sqrt(variance / previous);
@@ -620,13 +617,14 @@ void ErrorStateEkf::FuseHeading(double innovation_rad, const HeadingSensitivity&
                                 double sigma_rad) noexcept {
   // To second order nu = h . dtheta + c + tr(Q P) / 2 + n: H = [h on theta, 1 on c] and the innovation's mean
   // tr(Q P) / 2 removed (the Gaussian second-order filter, Gelb 1974, 6.1; its variance term is c's).
-  SetHeadingCurvatureVariance(sensitivity);
+  const Mat3 qp = sensitivity.hessian * covariance_.block<3, 3>(kTheta, kTheta);  // unchanged by the scaling below
+  SetHeadingCurvatureVariance(0.5 * (qp * qp).trace());
   const Vec3& h_theta = sensitivity.gradient;
   const Mat17x1 p_ht = covariance_.middleCols<3>(kTheta) * h_theta + covariance_.col(kHeadingCurvature);
   Eigen::Matrix<double, 1, 1> s;
   s(0, 0) = h_theta.dot(p_ht.segment<3>(kTheta)) + p_ht(kHeadingCurvature) + sigma_rad * sigma_rad;
   Eigen::Matrix<double, 1, 1> nu;
-  nu(0, 0) = innovation_rad - 0.5 * (sensitivity.hessian * covariance_.block<3, 3>(kTheta, kTheta)).trace();
+  nu(0, 0) = innovation_rad - 0.5 * qp.trace();
   double nis = 0.0;
   if (GatedUpdate<1>(p_ht, s, nu, &nis)) {
     ++counters_.heading_fused;

@@ -36,6 +36,11 @@ ErrorStateEkfSettings FilterFor(const SensorSettings& s) {
 
 SensorSettings RtkSensors() { return RtkSensorProfile(); }
 
+SensorSettings WithLeverArm(SensorSettings s) {
+  s.imu.position_body_m = Vec3(0.1, -0.05, 0.15);  // the lever arm is part of the model being checked
+  return s;
+}
+
 struct Errors {
   Vec3 position, velocity, attitude;
 };
@@ -155,8 +160,7 @@ TEST(ErrorStateEkf, MonteCarloNeesAndNisInsideTheir95PercentIntervals) {
   constexpr int kRuns = 16;
   constexpr double kDuration = 20.0;
   const std::vector<double> checks = {8.0, 10.0, 12.0, 14.0, 16.0, 18.0, 19.5};
-  SensorSettings sensors = RtkSensors();
-  sensors.imu.position_body_m = Vec3(0.1, -0.05, 0.15);  // the lever arm is part of the model being checked
+  const SensorSettings sensors = WithLeverArm(RtkSensors());
   std::vector<Vec3> nees_sum(checks.size(), Vec3::Zero());  // (position, velocity, attitude)
   double nis_position_sum = 0.0, nis_velocity_sum = 0.0;
   long nis_count = 0;
@@ -256,11 +260,6 @@ void ExpectConsistentFromAlignment(const SensorSettings& sensors, const std::str
   }
   ::testing::Test::RecordProperty("anees_" + name, table);
   EXPECT_LE(outside, 3) << name << ": interval [" << low << ", " << high << "]; " << table;
-}
-
-SensorSettings WithLeverArm(SensorSettings s) {
-  s.imu.position_body_m = Vec3(0.1, -0.05, 0.15);  // the lever arm is part of the model being checked
-  return s;
 }
 
 TEST(ErrorStateEkf, ConsistentFromAlignmentWithTheTurnOnAccelBias) {

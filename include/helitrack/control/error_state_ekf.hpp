@@ -197,13 +197,14 @@ class ErrorStateEkf final : public StateEstimator {
  private:
   void Align(const ImuSample& newest) noexcept;
   void StepFilter(const ImuSample& s0, const ImuSample& s1) noexcept;
-  void PropagateCovariance(const NavigationState& x, const ImuSample& s0, const ImuSample& s1) noexcept;
+  void PropagateCovariance(const Mat3& r, const Vec3& specific_force_ned, const ImuSample& s0,
+                           const ImuSample& s1) noexcept;
   void FuseDue() noexcept;
   void FuseGnss(const GnssSample& gnss) noexcept;
   void FuseMagnetometer(const MagnetometerSample& mag) noexcept;
   void FuseYaw(double yaw_innovation_rad, double sigma_rad) noexcept;
   void FuseHeading(double innovation_rad, const HeadingSensitivity& sensitivity, double sigma_rad) noexcept;
-  void SetHeadingCurvatureVariance(const HeadingSensitivity& sensitivity) noexcept;
+  void SetHeadingCurvatureVariance(double variance) noexcept;
   void FuseBaro(const BaroSample& baro) noexcept;
   template <int M>
   bool GatedUpdate(const Eigen::Matrix<double, kErrorStates, M>& p_ht, const Eigen::Matrix<double, M, M>& s,
@@ -215,6 +216,7 @@ class ErrorStateEkf final : public StateEstimator {
   ErrorStateEkfSettings settings_;
   double gate_1dof_ = 0.0, gate_3dof_ = 0.0;
   int horizon_samples_ = 0;
+  HeadingSensitivity magnetometer_sensitivity_;  ///< of the Earth field, constant in the NED error frame
 
   EstimatorStatus status_ = EstimatorStatus::kAligning;
   EstimatorCounters counters_;
