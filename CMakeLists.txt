@@ -55,9 +55,9 @@ if(HELITRACK_BUILD_TESTS OR HELITRACK_BUILD_BENCH)
   find_package(dlib REQUIRED)  # test oracle (box QP) and benchmark peer (dlib::mpc)
 endif()
 
-# Core library: math <- model <- control <- sim. Depends on Eigen only, so it can go onto a flight computer.
+# Core library: math <- model <- control, estimation <- sim. Depends on Eigen only, so it can go onto a flight computer.
 file(GLOB_RECURSE HELITRACK_CORE_SOURCES CONFIGURE_DEPENDS
-     src/math/*.cpp src/model/*.cpp src/control/*.cpp src/sim/*.cpp)
+     src/math/*.cpp src/model/*.cpp src/control/*.cpp src/estimation/*.cpp src/sim/*.cpp)
 add_library(helitrack STATIC ${HELITRACK_CORE_SOURCES})
 add_library(helitrack::helitrack ALIAS helitrack)
 target_include_directories(helitrack PUBLIC

@@ -9,6 +9,7 @@
 #include "helitrack/study/feasibility.hpp"
 #include "notes.hpp"
 #include "helitrack/io/results_io.hpp"
+#include "helitrack/io/scenario_flight.hpp"
 #include "helitrack/io/scenario_io.hpp"
 #include "helitrack/sim/metrics.hpp"
 #include "helitrack/io/work_limits.hpp"
@@ -30,8 +31,6 @@ struct StreamedFlight {
 // The flight with every sample written to `timeseries` as it is logged and none kept: memory stays flat however
 // long the flight (SimulateOptions::keep_samples = false, MetricsAccumulator).
 StreamedFlight FlyStreaming(const io::Scenario& scenario, io::TimeseriesCsvWriter* timeseries) {
-  const auto trajectory = io::MakeTrajectory(scenario.trajectory);
-  const auto controller = io::MakeController(scenario.vehicle, scenario.controller);
   MetricsAccumulator metrics(scenario.vehicle, scenario.simulation);
   SimulateOptions options;
   options.keep_samples = false;
@@ -40,7 +39,7 @@ StreamedFlight FlyStreaming(const io::Scenario& scenario, io::TimeseriesCsvWrite
     timeseries->Append(sample);
   };
   StreamedFlight flight;
-  flight.result = Simulate(scenario.vehicle, scenario.simulation, *trajectory, *controller, options);
+  flight.result = io::FlyScenario(scenario, options);
   flight.metrics = metrics.Finish(flight.result);
   flight.summary = io::MakeSummary(scenario.resolved, flight.metrics, flight.result);
   return flight;

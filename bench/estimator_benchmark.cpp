@@ -8,7 +8,7 @@
 #include <chrono>
 #include <vector>
 
-#include "helitrack/control/error_state_ekf.hpp"
+#include "helitrack/estimation/error_state_ekf.hpp"
 #include "helitrack/math/rotation.hpp"
 
 namespace helitrack {

@@ -5,8 +5,8 @@
 #include <string>
 
 #include "common.hpp"
-#include "helitrack/control/error_state_ekf.hpp"
-#include "helitrack/control/state_estimator.hpp"
+#include "helitrack/estimation/error_state_ekf.hpp"
+#include "helitrack/estimation/state_estimator.hpp"
 #include "helitrack/io/config_reader.hpp"
 
 namespace helitrack::python {

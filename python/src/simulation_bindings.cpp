@@ -14,6 +14,7 @@
 #include "control_bindings.hpp"
 #include "helitrack/io/config_reader.hpp"
 #include "helitrack/io/results_io.hpp"
+#include "helitrack/io/scenario_flight.hpp"
 #include "helitrack/io/scenario_io.hpp"
 #include "helitrack/math/validation.hpp"
 #include "helitrack/sim/metrics.hpp"
@@ -185,48 +186,9 @@ class ScenarioHandle {
 
 // --- Results -------------------------------------------------------------------------------------------------------
 
-struct Column {
-  const char* name;
-  std::function<double(const SimulationSample&)> value;
-};
-
-// The numeric columns of timeseries.csv, in its order (io::WriteTimeseriesCsv); `status` follows as strings.
-const std::vector<Column>& Columns() {
-  static const std::vector<Column> columns = {
-      {"t_s", [](const SimulationSample& s) { return s.time_s; }},
-      {"x_m", [](const SimulationSample& s) { return s.state.position_ned_m.x(); }},
-      {"y_m", [](const SimulationSample& s) { return s.state.position_ned_m.y(); }},
-      {"z_m", [](const SimulationSample& s) { return s.state.position_ned_m.z(); }},
-      {"x_ref_m", [](const SimulationSample& s) { return s.reference.position_ned_m.x(); }},
-      {"y_ref_m", [](const SimulationSample& s) { return s.reference.position_ned_m.y(); }},
-      {"z_ref_m", [](const SimulationSample& s) { return s.reference.position_ned_m.z(); }},
-      {"vx_mps", [](const SimulationSample& s) { return s.ground_velocity_ned_mps.x(); }},
-      {"vy_mps", [](const SimulationSample& s) { return s.ground_velocity_ned_mps.y(); }},
-      {"vz_mps", [](const SimulationSample& s) { return s.ground_velocity_ned_mps.z(); }},
-      {"vx_ref_mps", [](const SimulationSample& s) { return s.reference.velocity_ned_mps.x(); }},
-      {"vy_ref_mps", [](const SimulationSample& s) { return s.reference.velocity_ned_mps.y(); }},
-      {"vz_ref_mps", [](const SimulationSample& s) { return s.reference.velocity_ned_mps.z(); }},
-      {"phi_rad", [](const SimulationSample& s) { return s.state.euler_rad.x(); }},
-      {"theta_rad", [](const SimulationSample& s) { return s.state.euler_rad.y(); }},
-      {"psi_rad", [](const SimulationSample& s) { return s.state.euler_rad.z(); }},
-      {"phi_d_rad", [](const SimulationSample& s) { return s.output.euler_desired_rad.x(); }},
-      {"theta_d_rad", [](const SimulationSample& s) { return s.output.euler_desired_rad.y(); }},
-      {"psi_d_rad", [](const SimulationSample& s) { return s.output.euler_desired_rad.z(); }},
-      {"p_radps", [](const SimulationSample& s) { return s.state.omega_body_radps.x(); }},
-      {"q_radps", [](const SimulationSample& s) { return s.state.omega_body_radps.y(); }},
-      {"r_radps", [](const SimulationSample& s) { return s.state.omega_body_radps.z(); }},
-      {"T_M_N", [](const SimulationSample& s) { return s.output.inputs.thrust_main_n; }},
-      {"T_T_N", [](const SimulationSample& s) { return s.output.inputs.thrust_tail_n; }},
-      {"a_rad", [](const SimulationSample& s) { return s.output.inputs.tilt_lon_rad; }},
-      {"b_rad", [](const SimulationSample& s) { return s.output.inputs.tilt_lat_rad; }},
-      {"wind_x_mps", [](const SimulationSample& s) { return s.wind_ned_mps.x(); }},
-      {"wind_y_mps", [](const SimulationSample& s) { return s.wind_ned_mps.y(); }},
-      {"wind_z_mps", [](const SimulationSample& s) { return s.wind_ned_mps.z(); }},
-      {"pos_error_m",
-       [](const SimulationSample& s) { return (s.state.position_ned_m - s.reference.position_ned_m).norm(); }},
-  };
-  return columns;
-}
+// The numeric columns of timeseries.csv, in its order (io::TimeseriesColumns); `saturated` and `status` follow.
+using Column = io::TimeseriesColumn;
+std::span<const Column> Columns() { return io::TimeseriesColumns(); }
 
 /// One flight: the samples, the metrics and the summary document the CLI writes as summary.json.
 struct RunResult {
@@ -271,14 +233,8 @@ std::vector<std::string> ColumnNames() {
 RunResult Fly(const ScenarioHandle& handle, TrackingController* custom) {
   // A copy: while the GIL is released, another thread or the Python controller itself may change the scenario.
   const io::Scenario sc = handle.scenario();
-  const std::unique_ptr<Trajectory> trajectory = io::MakeTrajectory(sc.trajectory);
-  std::unique_ptr<TrackingController> built;
-  TrackingController* controller = custom;
-  if (controller == nullptr) {
-    built = io::MakeController(sc.vehicle, sc.controller);
-    controller = built.get();
-  } else {
-    const double period = controller->SamplePeriod();
+  if (custom != nullptr) {
+    const double period = custom->SamplePeriod();
     if (!(period > 0.0) || IntegerPeriodRatio(period, sc.simulation.plant_step_s) == 0) {
       throw io::ConfigError(FieldError("controller.sample_period()",
                                        "a whole multiple of plant.step_s (" + FormatNumber(sc.simulation.plant_step_s) +
@@ -289,9 +245,11 @@ RunResult Fly(const ScenarioHandle& handle, TrackingController* custom) {
   RunResult run;
   {
     py::gil_scoped_release release;  // a Python controller takes it back at each step
-    run.result = Simulate(sc.vehicle, sc.simulation, *trajectory, *controller);
+    io::ScenarioFlightOptions options;
+    options.controller = custom;
+    run.result = io::FlyScenario(sc, SimulateOptions{}, options);
   }
-  RethrowControllerError(*controller);
+  if (custom != nullptr) RethrowControllerError(*custom);
   run.metrics = ComputeMetrics(sc.vehicle, sc.simulation, run.result);
   run.summary = io::MakeSummary(sc.resolved, run.metrics, run.result);
   if (custom != nullptr) {
@@ -300,6 +258,21 @@ RunResult Fly(const ScenarioHandle& handle, TrackingController* custom) {
                                              {"class", std::string(py::str(py::type::of(py::cast(custom)).attr("__qualname__")))}};
   }
   return run;
+}
+
+// The result folder of a study called from Python: the one given, or else a new temporary folder (a library call
+// does not write into the working folder unasked; the folder is returned as 'out_dir').
+std::string StudyFolder(const std::string& out_dir, const std::string& kind) {
+  if (!out_dir.empty()) return out_dir;
+  std::string pattern = (std::filesystem::temp_directory_path() / ("helitrack_" + kind + "_XXXXXX")).string();
+  if (mkdtemp(pattern.data()) == nullptr) throw std::runtime_error("cannot make a temporary folder for " + kind);
+  return pattern;
+}
+
+// The worker threads a study may use: 0 (every core) or a positive number.
+int CheckedJobs(int jobs) {
+  if (jobs < 0) throw py::value_error("jobs must be 0 (every core) or positive, got " + std::to_string(jobs));
+  return jobs;
 }
 
 }  // namespace
@@ -367,7 +340,7 @@ void BindSimulation(py::module_& m) {
           py::arg("time_s"), "The gust and constant external force at time_s [s] (without turbulence).")
       .def(
           "make_controller",
-          [](const ScenarioHandle& h) { return io::MakeController(h.scenario().vehicle, h.scenario().controller); },
+          [](const ScenarioHandle& h) { return io::MakeController(h.scenario().design_vehicle, h.scenario().controller); },
           "A fresh instance of the scenario's controller, to step from Python.")
       .def(
           "make_trajectory", [](const ScenarioHandle& h) { return io::MakeTrajectory(h.scenario().trajectory); },
@@ -457,16 +430,18 @@ void BindSimulation(py::module_& m) {
       "compare",
       [](const std::string& scenario_file, const std::vector<std::string>& controller_files, py::handle overrides,
          const std::string& out_dir, int jobs) {
+        CheckedJobs(jobs);
+        const std::string folder = StudyFolder(out_dir, "compare");
         study::CompareSettings settings;
         settings.scenario_file = scenario_file;
         settings.controller_files = controller_files;
         settings.overrides = OverridesFrom(overrides);
         study::RunnerOptions runner;
-        runner.jobs = jobs;
+        runner.jobs = CheckedJobs(jobs);
         study::CompareReport report;
         {
           py::gil_scoped_release release;
-          report = study::RunCompareStudy(settings, runner, out_dir);
+          report = study::RunCompareStudy(settings, runner, folder);
         }
         py::dict metrics;
         for (const study::CompareEntry& entry : report.entries) {
@@ -483,7 +458,7 @@ void BindSimulation(py::module_& m) {
       py::arg("scenario_file"), py::arg("controller_files"), py::arg("overrides") = py::none(),
       py::arg("out_dir") = "", py::arg("jobs") = 0,
       "`helitrack compare`: the scenario flown by each controller file (each replaces the scenario's controller\n"
-      "section), on `jobs` threads (0: every core), the GIL released. Writes out_dir (empty: results/compare_<name>)\n"
+      "section), on `jobs` threads (0: every core), the GIL released. Writes out_dir (empty: a new temporary folder)\n"
       "as the CLI does and returns {'comparison': comparison.json, 'metrics': {controller: summary.json metrics},\n"
       "'out_dir', 'any_failed', 'notes'}.");
   m.def(
@@ -500,8 +475,8 @@ void BindSimulation(py::module_& m) {
         settings.overrides = OverridesFrom(overrides);
         settings.timeseries = timeseries;
         study::RobustnessRunOptions options;
-        options.runner.jobs = jobs;
-        options.out_dir = out_dir;
+        options.runner.jobs = CheckedJobs(jobs);
+        options.out_dir = StudyFolder(out_dir, "robustness");
         study::RobustnessRun run;
         {
           py::gil_scoped_release release;
@@ -520,7 +495,7 @@ void BindSimulation(py::module_& m) {
       py::arg("out_dir") = "", py::arg("jobs") = 0, py::arg("timeseries") = false,
       "`helitrack robustness`: seeded Monte Carlo of model error (docs/robustness.md). scales: [\"KEY=LOW:HIGH\"],\n"
       "factors drawn per sample; every controller on the same samples, designed for the nominal vehicle; `jobs`\n"
-      "threads, the GIL released. Writes out_dir (empty: results/robustness_<name>) as the CLI does and returns\n"
+      "threads, the GIL released. Writes out_dir (empty: a new temporary folder) as the CLI does and returns\n"
       "{'summary': robustness.json, 'csv': robustness.csv, 'out_dir', 'any_failed'}.");
 
   m.def(
@@ -534,8 +509,8 @@ void BindSimulation(py::module_& m) {
         settings.allow_infeasible = allow_infeasible;
         settings.timeseries = timeseries;
         study::SuiteRunOptions options;
-        options.runner.jobs = jobs;
-        options.out_dir = out_dir;
+        options.runner.jobs = CheckedJobs(jobs);
+        options.out_dir = StudyFolder(out_dir, "suite");
         options.command = "helitrack.suite (Python)";
         study::SuiteRun run;
         {
@@ -552,7 +527,7 @@ void BindSimulation(py::module_& m) {
       py::arg("suite_dir"), py::arg("controller_files"), py::arg("overrides") = py::none(), py::arg("out_dir") = "",
       py::arg("jobs") = 0, py::arg("allow_infeasible") = false, py::arg("timeseries") = false,
       "`helitrack suite` (docs/suite.md): every scenario file of suite_dir flown with every controller file, on\n"
-      "`jobs` threads with the GIL released. Writes out_dir (empty: results/suite_<folder>) as the CLI does and\n"
+      "`jobs` threads with the GIL released. Writes out_dir (empty: a new temporary folder) as the CLI does and\n"
       "returns {'suite': suite.json, 'markdown': suite.md, 'out_dir', 'any_failed'}.");
 
   m.def(
@@ -573,8 +548,8 @@ void BindSimulation(py::module_& m) {
         settings.overrides = OverridesFrom(overrides);
         for (const std::string& w : weights) tune::SetWeight(w, &settings.weights);
         tune::TuneRunOptions options;
-        options.runner.jobs = jobs;
-        options.out_dir = out_dir;
+        options.runner.jobs = CheckedJobs(jobs);
+        options.out_dir = StudyFolder(out_dir, "tune");
         options.command = "helitrack.tune (Python)";
         tune::TuneRun run;
         {
@@ -595,7 +570,7 @@ void BindSimulation(py::module_& m) {
       py::arg("out_dir") = "", py::arg("jobs") = 0,
       "`helitrack tune` (docs/tuning.md): searches the controller file's settings (search: [\"KEY=LOW:HIGH[:log]\"])\n"
       "with NLopt (CRS2-LM, then BOBYQA) for the lowest robust objective over the training scenarios and samples;\n"
-      "`jobs` threads, the GIL released. Writes out_dir (empty: results/tune_<controller stem>) as the CLI does\n"
+      "`jobs` threads, the GIL released. Writes out_dir (empty: a new temporary folder) as the CLI does\n"
       "(tuned.yaml, history.csv, convergence.svg, tune.json) and returns {'tune': tune.json, 'out_dir',\n"
       "'best_values', 'best_objective'}. Bad input raises ConfigError naming the key.");
 

@@ -81,3 +81,17 @@ def test_suite_equals_the_flights_it_is_made_of(tmp_path):
                                                            controller_file=CONTROLLERS[0 if "mpc" in f["controller"] else 1]))
         assert f["metrics"] == alone.metrics
     assert report["markdown"] == (tmp_path / "out" / "suite.md").read_text()
+
+
+def test_a_study_without_an_output_folder_writes_a_new_temporary_one_not_the_working_folder(tmp_path, monkeypatch):
+    monkeypatch.chdir(tmp_path)
+    report = helitrack.compare(str(PAPER), CONTROLLERS[:1], {"duration_s": 1.0}, jobs=1)
+    assert list(tmp_path.iterdir()) == []  # nothing in the working folder
+    written = __import__("pathlib").Path(report["out_dir"])
+    assert written.is_dir() and (written / "comparison.json").is_file()
+    assert written.resolve().parent != tmp_path.resolve()
+
+
+def test_a_negative_number_of_jobs_is_refused(tmp_path):
+    with pytest.raises(ValueError, match="jobs must be 0"):
+        helitrack.compare(str(PAPER), CONTROLLERS[:1], {"duration_s": 1.0}, out_dir=str(tmp_path / "c"), jobs=-1)

@@ -149,6 +149,10 @@ ControlStatus CascadedPid::Step(const Measurement& m, const ReferenceSample& ref
   r_desired.col(0) = b2.cross(b3);
   r_desired.col(1) = b2;
   r_desired.col(2) = b3;
+  // The outer/inner interface's injection point (zero unless a closed loop injects there), on the attitude the
+  // attitude loop tracks and on the thrust command.
+  const InnerLoopCommandOffset& offset = inner_loop_command_offset();
+  if (!offset.euler_rad.isZero(0.0)) r_desired = RotationBodyToNed(EulerFromRotation(r_desired) + offset.euler_rad);
   const Mat3 r = RotationBodyToNed(m.euler_rad);
 
   // Attitude P on the rotation error with roll and pitch before yaw, then the body-rate PID with gyroscopic
@@ -166,7 +170,7 @@ ControlStatus CascadedPid::Step(const Measurement& m, const ReferenceSample& ref
                       m.omega_body_radps.cross(inertia.cwiseProduct(m.omega_body_radps));
 
   // Rotor inputs through eq (13), then their limits.
-  const double thrust_main = std::clamp(thrust, s.thrust_min_n, s.thrust_max_n);
+  const double thrust_main = std::clamp(thrust + offset.thrust_main_n, s.thrust_min_n, s.thrust_max_n);
   const TorqueInputMap map = ComputeTorqueInputMap(params_, thrust_main);
   const Vec3 v_c = map.a.partialPivLu().solve(torque - map.b);
   const Vec3 limits(s.tilt_input_max_rad, s.tilt_input_max_rad, s.thrust_tail_max_n);
@@ -177,6 +181,8 @@ ControlStatus CascadedPid::Step(const Measurement& m, const ReferenceSample& ref
 
   out->inputs = RotorInputs{thrust_main, v_limited.z(), v_limited.x(), v_limited.y()};
   out->euler_desired_rad = EulerFromRotation(r_desired);
+  // Logged unwrapped, as the plant's and the MPC's yaw are: psi_d continues the reference's yaw, not (-pi, pi].
+  out->euler_desired_rad.z() = ref.yaw_rad + WrapAngle(out->euler_desired_rad.z() - ref.yaw_rad);
   out->saturated = saturated;
   out->status = saturated ? ControlStatus::kSaturated : ControlStatus::kOk;
   return out->status;

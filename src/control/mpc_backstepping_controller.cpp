@@ -102,6 +102,11 @@ ControlStatus MpcBacksteppingController::Step(const Measurement& m, const Refere
     command.euler_rate_desired_radps.z() = reference.yaw_rate_radps;
   }
   command.thrust_main_n = outer_command_.thrust_main_n;
+  // The outer/inner interface's injection point (zero unless a closed loop injects there): added after the
+  // reference's yaw so that it offsets the command the inner loop tracks, whatever its source.
+  const InnerLoopCommandOffset& offset = inner_loop_command_offset();
+  command.euler_desired_rad += offset.euler_rad;
+  command.thrust_main_n += offset.thrust_main_n;
   BacksteppingOutput inner_output;
   const ControlStatus inner_status = inner_.Update(attitude, command, &inner_output);
   ++inner_updates_;
@@ -117,7 +122,7 @@ ControlStatus MpcBacksteppingController::Step(const Measurement& m, const Refere
   has_applied_command_ = IsUsable(status);
   if (has_applied_command_) {
     applied_thrust_n_ = output->inputs.thrust_main_n;
-    applied_thrust_direction_ned_ = RotationBodyToNed(outer_command_.euler_desired_rad).col(2);
+    applied_thrust_direction_ned_ = RotationBodyToNed(outer_command_.euler_desired_rad + offset.euler_rad).col(2);
   }
   return status;
 }

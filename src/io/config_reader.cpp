@@ -413,12 +413,56 @@ std::string ConfigReader::Qualify(const std::string& message) const {
 
 void ConfigReader::Fail(const std::string& message) const { throw ConfigError(Qualify(message)); }
 
+namespace {
+
+// Optimal string alignment distance (Levenshtein with adjacent transpositions): a typo's usual shapes, a letter
+// dropped, added, changed or two swapped, each cost 1.
+std::size_t EditDistance(const std::string& a, const std::string& b) {
+  std::vector<std::vector<std::size_t>> d(a.size() + 1, std::vector<std::size_t>(b.size() + 1));
+  for (std::size_t i = 0; i <= a.size(); ++i) d[i][0] = i;
+  for (std::size_t j = 0; j <= b.size(); ++j) d[0][j] = j;
+  for (std::size_t i = 1; i <= a.size(); ++i) {
+    for (std::size_t j = 1; j <= b.size(); ++j) {
+      const std::size_t cost = a[i - 1] == b[j - 1] ? 0 : 1;
+      d[i][j] = std::min({d[i - 1][j] + 1, d[i][j - 1] + 1, d[i - 1][j - 1] + cost});
+      if (i > 1 && j > 1 && a[i - 1] == b[j - 2] && a[i - 2] == b[j - 1]) d[i][j] = std::min(d[i][j], d[i - 2][j - 2] + 1);
+    }
+  }
+  return d[a.size()][b.size()];
+}
+
+}  // namespace
+
+std::optional<std::string> ClosestKey(const std::string& key, const std::vector<std::string>& known) {
+  // Close: at most 2 edits, and fewer than a third of the key's letters (so `x` is not "did you mean `y`").
+  const std::size_t limit = std::min<std::size_t>(2, std::max<std::size_t>(1, key.size() / 3));
+  std::optional<std::string> best;
+  std::size_t best_distance = limit + 1;
+  bool tie = false;
+  for (const std::string& candidate : known) {
+    if (candidate == key) continue;
+    const std::size_t distance = EditDistance(key, candidate);
+    if (distance < best_distance) {
+      best = candidate;
+      best_distance = distance;
+      tie = false;
+    } else if (distance == best_distance && best && *best != candidate) {
+      tie = true;
+    }
+  }
+  if (tie) return std::nullopt;  // two keys equally close: naming one would be a guess
+  return best;
+}
+
 void ConfigReader::Finish() const {
   if (!node_ || !node_.IsMap()) return;
   for (const auto& kv : node_) {
     const std::string key = KeyText(kv.first, path_);
-    if (std::find(consumed_.begin(), consumed_.end(), key) == consumed_.end())
-      throw ConfigError("unknown setting '" + Path(key) + "'");
+    if (std::find(consumed_.begin(), consumed_.end(), key) == consumed_.end()) {
+      const std::optional<std::string> close = ClosestKey(key, consumed_);
+      throw ConfigError("unknown setting '" + Path(key) + "'" +
+                        (close ? " (did you mean '" + Path(*close) + "'?)" : std::string()));
+    }
   }
 }
 

@@ -29,48 +29,105 @@ namespace {
 
 nlohmann::json OptionalNumber(const std::optional<double>& v) { return v ? nlohmann::json(*v) : nlohmann::json(); }
 
-constexpr const char* kTimeseriesHeader =
-    "t_s,x_m,y_m,z_m,x_ref_m,y_ref_m,z_ref_m,vx_mps,vy_mps,vz_mps,vx_ref_mps,vy_ref_mps,vz_ref_mps,"
-    "phi_rad,theta_rad,psi_rad,phi_d_rad,theta_d_rad,psi_d_rad,p_radps,q_radps,r_radps,"
-    "T_M_N,T_T_N,a_rad,b_rad,wind_x_mps,wind_y_mps,wind_z_mps,pos_error_m,saturated,status";
+// The columns of timeseries.csv, each once: the header, the CSV writer and Python's SimulationResult read these.
+// Precision: 9 significant digits (a float's round trip and more), the wind 6, the time 4 decimals (a 0.1 ms grid).
+using S = const SimulationSample&;
+double PositionError(S s) { return (s.state.position_ned_m - s.reference.position_ned_m).norm(); }
+constexpr TimeseriesColumn kColumns[] = {
+    {"t_s", [](S s) { return s.time_s; }, 4, true},
+    {"x_m", [](S s) { return s.state.position_ned_m.x(); }},
+    {"y_m", [](S s) { return s.state.position_ned_m.y(); }},
+    {"z_m", [](S s) { return s.state.position_ned_m.z(); }},
+    {"x_ref_m", [](S s) { return s.reference.position_ned_m.x(); }},
+    {"y_ref_m", [](S s) { return s.reference.position_ned_m.y(); }},
+    {"z_ref_m", [](S s) { return s.reference.position_ned_m.z(); }},
+    {"vx_mps", [](S s) { return s.ground_velocity_ned_mps.x(); }},
+    {"vy_mps", [](S s) { return s.ground_velocity_ned_mps.y(); }},
+    {"vz_mps", [](S s) { return s.ground_velocity_ned_mps.z(); }},
+    {"vx_ref_mps", [](S s) { return s.reference.velocity_ned_mps.x(); }},
+    {"vy_ref_mps", [](S s) { return s.reference.velocity_ned_mps.y(); }},
+    {"vz_ref_mps", [](S s) { return s.reference.velocity_ned_mps.z(); }},
+    {"phi_rad", [](S s) { return s.state.euler_rad.x(); }},
+    {"theta_rad", [](S s) { return s.state.euler_rad.y(); }},
+    {"psi_rad", [](S s) { return s.state.euler_rad.z(); }},
+    {"phi_d_rad", [](S s) { return s.output.euler_desired_rad.x(); }},
+    {"theta_d_rad", [](S s) { return s.output.euler_desired_rad.y(); }},
+    {"psi_d_rad", [](S s) { return s.output.euler_desired_rad.z(); }},
+    {"p_radps", [](S s) { return s.state.omega_body_radps.x(); }},
+    {"q_radps", [](S s) { return s.state.omega_body_radps.y(); }},
+    {"r_radps", [](S s) { return s.state.omega_body_radps.z(); }},
+    {"T_M_N", [](S s) { return s.output.inputs.thrust_main_n; }},
+    {"T_T_N", [](S s) { return s.output.inputs.thrust_tail_n; }},
+    {"a_rad", [](S s) { return s.output.inputs.tilt_lon_rad; }},
+    {"b_rad", [](S s) { return s.output.inputs.tilt_lat_rad; }},
+    {"wind_x_mps", [](S s) { return s.wind_ned_mps.x(); }, 6},
+    {"wind_y_mps", [](S s) { return s.wind_ned_mps.y(); }, 6},
+    {"wind_z_mps", [](S s) { return s.wind_ned_mps.z(); }, 6},
+    {"pos_error_m", PositionError},
+};
 // With sensing active (docs/sensing.md): the estimate the controller flew on and its 1-sigma, beside the truth.
-constexpr const char* kTimeseriesEstimateHeader =
-    ",x_est_m,y_est_m,z_est_m,vx_est_mps,vy_est_mps,vz_est_mps,phi_est_rad,theta_est_rad,psi_est_rad,"
-    "x_sigma_m,y_sigma_m,z_sigma_m,vx_sigma_mps,vy_sigma_mps,vz_sigma_mps,roll_sigma_rad,pitch_sigma_rad,"
-    "yaw_sigma_rad,gnss_innov_x_m,gnss_innov_y_m,gnss_innov_z_m,estimator_status";
+constexpr TimeseriesColumn kEstimateColumns[] = {
+    {"x_est_m", [](S s) { return s.estimate.measurement.position_ned_m.x(); }},
+    {"y_est_m", [](S s) { return s.estimate.measurement.position_ned_m.y(); }},
+    {"z_est_m", [](S s) { return s.estimate.measurement.position_ned_m.z(); }},
+    {"vx_est_mps", [](S s) { return s.estimate.measurement.velocity_ned_mps.x(); }},
+    {"vy_est_mps", [](S s) { return s.estimate.measurement.velocity_ned_mps.y(); }},
+    {"vz_est_mps", [](S s) { return s.estimate.measurement.velocity_ned_mps.z(); }},
+    {"phi_est_rad", [](S s) { return s.estimate.measurement.euler_rad.x(); }},
+    {"theta_est_rad", [](S s) { return s.estimate.measurement.euler_rad.y(); }},
+    {"psi_est_rad", [](S s) { return s.estimate.measurement.euler_rad.z(); }},
+    {"x_sigma_m", [](S s) { return s.estimate.position_sigma_m.x(); }, 6},
+    {"y_sigma_m", [](S s) { return s.estimate.position_sigma_m.y(); }, 6},
+    {"z_sigma_m", [](S s) { return s.estimate.position_sigma_m.z(); }, 6},
+    {"vx_sigma_mps", [](S s) { return s.estimate.velocity_sigma_mps.x(); }, 6},
+    {"vy_sigma_mps", [](S s) { return s.estimate.velocity_sigma_mps.y(); }, 6},
+    {"vz_sigma_mps", [](S s) { return s.estimate.velocity_sigma_mps.z(); }, 6},
+    {"roll_sigma_rad", [](S s) { return s.estimate.attitude_sigma_rad.x(); }, 6},
+    {"pitch_sigma_rad", [](S s) { return s.estimate.attitude_sigma_rad.y(); }, 6},
+    {"yaw_sigma_rad", [](S s) { return s.estimate.attitude_sigma_rad.z(); }, 6},
+    {"gnss_innov_x_m", [](S s) { return s.estimate.gnss_position_innovation_m.x(); }, 6},
+    {"gnss_innov_y_m", [](S s) { return s.estimate.gnss_position_innovation_m.y(); }, 6},
+    {"gnss_innov_z_m", [](S s) { return s.estimate.gnss_position_innovation_m.z(); }, 6},
+};
+
+std::string TimeseriesHeader(bool with_estimate) {
+  std::string header;
+  for (const TimeseriesColumn& c : kColumns) header += std::string(header.empty() ? "" : ",") + c.name;
+  header += ",saturated,status";
+  if (with_estimate) {
+    for (const TimeseriesColumn& c : kEstimateColumns) header += std::string(",") + c.name;
+    header += ",estimator_status";
+  }
+  return header;
+}
+
+void AppendValues(std::string* text, std::span<const TimeseriesColumn> columns, const SimulationSample& s) {
+  for (const TimeseriesColumn& c : columns) {
+    if (c.fixed) {
+      fmt::format_to(std::back_inserter(*text), "{:.{}f},", c.value(s), c.precision);
+    } else {
+      fmt::format_to(std::back_inserter(*text), "{:.{}g},", c.value(s), c.precision);
+    }
+  }
+}
 
 void AppendTimeseriesRow(std::string* text, const SimulationSample& s, bool with_estimate) {
-  const PlantState& x = s.state;
-  const Vec3& v = s.ground_velocity_ned_mps;
-  const ReferenceSample& r = s.reference;
-  const RotorInputs& u = s.output.inputs;
-  const Vec3& ed = s.output.euler_desired_rad;
-  const double error = (x.position_ned_m - r.position_ned_m).norm();
-  fmt::format_to(std::back_inserter(*text),
-                 "{:.4f},{:.9g},{:.9g},{:.9g},{:.9g},{:.9g},{:.9g},{:.9g},{:.9g},{:.9g},{:.9g},{:.9g},{:.9g},"
-                 "{:.9g},{:.9g},{:.9g},{:.9g},{:.9g},{:.9g},{:.9g},{:.9g},{:.9g},"
-                 "{:.9g},{:.9g},{:.9g},{:.9g},{:.6g},{:.6g},{:.6g},{:.9g},{},{}\n",
-                 s.time_s, x.position_ned_m.x(), x.position_ned_m.y(), x.position_ned_m.z(), r.position_ned_m.x(),
-                 r.position_ned_m.y(), r.position_ned_m.z(), v.x(), v.y(), v.z(), r.velocity_ned_mps.x(),
-                 r.velocity_ned_mps.y(), r.velocity_ned_mps.z(), x.euler_rad.x(), x.euler_rad.y(), x.euler_rad.z(),
-                 ed.x(), ed.y(), ed.z(), x.omega_body_radps.x(), x.omega_body_radps.y(), x.omega_body_radps.z(),
-                 u.thrust_main_n, u.thrust_tail_n, u.tilt_lon_rad, u.tilt_lat_rad, s.wind_ned_mps.x(),
-                 s.wind_ned_mps.y(), s.wind_ned_mps.z(), error, s.output.saturated ? 1 : 0, ToString(s.output.status));
-  if (!with_estimate) return;
-  const EstimatorOutput& e = s.estimate;
-  const Measurement& em = e.measurement;
-  text->back() = ',';
-  fmt::format_to(std::back_inserter(*text),
-                 "{:.9g},{:.9g},{:.9g},{:.9g},{:.9g},{:.9g},{:.9g},{:.9g},{:.9g},{:.6g},{:.6g},{:.6g},{:.6g},"
-                 "{:.6g},{:.6g},{:.6g},{:.6g},{:.6g},{:.6g},{:.6g},{:.6g},{}\n",
-                 em.position_ned_m.x(), em.position_ned_m.y(), em.position_ned_m.z(), em.velocity_ned_mps.x(),
-                 em.velocity_ned_mps.y(), em.velocity_ned_mps.z(), em.euler_rad.x(), em.euler_rad.y(),
-                 em.euler_rad.z(), e.position_sigma_m.x(), e.position_sigma_m.y(), e.position_sigma_m.z(),
-                 e.velocity_sigma_mps.x(), e.velocity_sigma_mps.y(), e.velocity_sigma_mps.z(),
-                 e.attitude_sigma_rad.x(), e.attitude_sigma_rad.y(), e.attitude_sigma_rad.z(),
-                 e.gnss_position_innovation_m.x(), e.gnss_position_innovation_m.y(),
-                 e.gnss_position_innovation_m.z(), ToString(e.status));
+  AppendValues(text, kColumns, s);
+  fmt::format_to(std::back_inserter(*text), "{},{}", s.output.saturated ? 1 : 0, ToString(s.output.status));
+  if (with_estimate) {
+    text->push_back(',');
+    AppendValues(text, kEstimateColumns, s);
+    text->append(ToString(s.estimate.status));
+  }
+  text->push_back('\n');
 }
+
+}  // namespace
+
+std::span<const TimeseriesColumn> TimeseriesColumns() { return kColumns; }
+std::span<const TimeseriesColumn> TimeseriesEstimateColumns() { return kEstimateColumns; }
+
+namespace {
 
 std::string ErrnoText() { return std::strerror(errno); }
 
@@ -365,8 +422,7 @@ TimeseriesCsvWriter::TimeseriesCsvWriter(const fs::path& file, bool with_estimat
   impl_->out.open(file, std::ios::binary | std::ios::trunc);
   if (!impl_->out) throw std::runtime_error("cannot write '" + file.string() + "'");
   impl_->buffer.reserve(1 << 20);
-  impl_->buffer = kTimeseriesHeader;
-  if (with_estimate) impl_->buffer += kTimeseriesEstimateHeader;
+  impl_->buffer = TimeseriesHeader(with_estimate);
   impl_->buffer += "\n";
 }
 

@@ -42,6 +42,8 @@ const std::vector<std::pair<std::string, std::string>> kSimulationFieldsInTheFil
     {"turbulence.dryden.", "wind.turbulence."},
     {"turbulence.", "wind.turbulence."},
     {"external_force_ned_n", "disturbance.force_ned_n"},
+    {"actuators.delay_s", "plant.actuator_delay_s"},
+    {"actuators.effectiveness", "plant.actuator_effectiveness"},
 };
 
 // A section that names a file: the file is the base, the section's other keys overlay it.
@@ -134,6 +136,18 @@ Scenario LoadScenarioFromRoot(YAML::Node root, const std::string& path, const fs
     sc.vehicle = ReadVehicle(vr);
     if (!vehicle_file.empty()) sc.resolved["vehicle"]["file"] = vehicle_file;
   }
+  // The vehicle the controller is designed on (and the estimator assumes), when it is not the one flown: the
+  // world and the design apart (docs/closed-loop.md). Same section form as `vehicle:`.
+  std::string design_vehicle_file;
+  sc.design_vehicle = sc.vehicle;
+  if (root["design_vehicle"]) {
+    const YAML::Node design_node =
+        ResolveFileSection(root["design_vehicle"], base_dir, "design_vehicle", &design_vehicle_file);
+    ConfigReader dvr(design_node, "design_vehicle", &sc.resolved["design_vehicle"]);
+    sc.design_vehicle = ReadVehicle(dvr);
+    if (!design_vehicle_file.empty()) sc.resolved["design_vehicle"]["file"] = design_vehicle_file;
+  }
+  r.Consume("design_vehicle");
 
   {
     ConfigReader pr = r.Child("plant");
@@ -144,6 +158,8 @@ Scenario LoadScenarioFromRoot(YAML::Node root, const std::string& path, const fs
     pr.Read("flapping_rate_coupling", &options.flapping_rate_coupling);
     pr.Read("servo_dynamics", &options.servo_dynamics);
     pr.Read("fuselage_drag", &options.fuselage_drag);
+    pr.Read("actuator_delay_s", &sc.simulation.actuators.delay_s);
+    pr.Read("actuator_effectiveness", &sc.simulation.actuators.effectiveness);
     ConfigReader dr = pr.Child("dynamics");
     dr.ReadFields(DynamicsScalarFields(), &options.dynamics);
     dr.Read("drag_area_m2", &options.dynamics.drag_area_m2);
@@ -196,7 +212,7 @@ Scenario LoadScenarioFromRoot(YAML::Node root, const std::string& path, const fs
   {
     ConfigReader cr(controller_node ? controller_node : YAML::Node(YAML::NodeType::Map), "controller",
                     &sc.resolved["controller"]);
-    sc.controller.settings = ControllerKinds().Read(cr, sc.vehicle);
+    sc.controller.settings = ControllerKinds().Read(cr, sc.design_vehicle);
     if (!controller_file.empty()) sc.resolved["controller"]["file"] = controller_file;
   }
   // The controller's period against the plant step: a rule between two sections, named by both keys here, where
@@ -208,7 +224,7 @@ Scenario LoadScenarioFromRoot(YAML::Node root, const std::string& path, const fs
   {
     // The sensors, then the estimator fed by them (io/kinds/sensor_kinds.hpp, estimator_kinds.hpp): after the
     // controller, whose period the plant step must divide before the sensors' periods are held against it.
-    EstimatorReadContext context{ReadSensors(r.Child("sensors"), step), sc.vehicle.gravity_mps2,
+    EstimatorReadContext context{ReadSensors(r.Child("sensors"), step), sc.design_vehicle.gravity_mps2,
                                  sc.simulation.initial_state};
     sc.sensor_profile = context.sensors.profile;
     sc.estimator = ReadEstimator(r.Child("estimator"), context);
@@ -219,6 +235,7 @@ Scenario LoadScenarioFromRoot(YAML::Node root, const std::string& path, const fs
   sc.input_files = {path};
   if (!vehicle_file.empty()) sc.input_files.push_back(vehicle_file);
   if (!controller_file.empty()) sc.input_files.push_back(controller_file);
+  if (!design_vehicle_file.empty()) sc.input_files.push_back(design_vehicle_file);
   if (const auto* path_file = std::get_if<PathFileSettings>(&sc.trajectory.settings))
     sc.input_files.push_back(path_file->file);  // the `file` trajectory's CSV: an input, like the YAML files
 
@@ -230,7 +247,9 @@ Scenario LoadScenarioFromRoot(YAML::Node root, const std::string& path, const fs
 }  // namespace
 
 Scenario LoadScenario(const std::string& path, const ScenarioLoadOptions& options) {
-  return LoadScenarioFromRoot(LoadYamlFile(path), path, fs::path(path).parent_path(), options);
+  // A bare file name's folder is the working folder: ".", not "" (which std::filesystem cannot make absolute).
+  const fs::path folder = fs::path(path).parent_path();
+  return LoadScenarioFromRoot(LoadYamlFile(path), path, folder.empty() ? fs::path(".") : folder, options);
 }
 
 Scenario LoadScenarioFromText(const std::string& text, const std::string& base_dir, const std::string& source_name,
@@ -241,7 +260,7 @@ Scenario LoadScenarioFromText(const std::string& text, const std::string& base_d
   } catch (const YAML::Exception& e) {
     throw ConfigError("scenario '" + source_name + "': " + e.what());
   }
-  return LoadScenarioFromRoot(root, source_name, fs::path(base_dir), options);
+  return LoadScenarioFromRoot(root, source_name, base_dir.empty() ? fs::path(".") : fs::path(base_dir), options);
 }
 
 std::unique_ptr<Trajectory> MakeTrajectory(const TrajectoryConfig& c) {

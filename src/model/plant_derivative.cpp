@@ -23,7 +23,8 @@ PlantState PlantDerivative(const HelicopterParameters& p, const PlantOptions& op
   dx.position_ned_m = x.velocity_ned_mps + d.wind_kinematic_ned_mps;
   // eq (2) with f^b of (9)/(10): R (rotor force) + R R' m g e3 = R (rotor force) + m g e3.
   dx.velocity_ned_mps =
-      (body_to_ned * model_detail::RotorForceBody(options.force_model, u, tilt) + d.force_ned_n) / p.mass_kg;
+      (body_to_ned * (model_detail::RotorForceBody(options.force_model, u, tilt) + d.force_body_n) + d.force_ned_n) /
+      p.mass_kg;
   dx.velocity_ned_mps.z() += p.gravity_mps2;
   if (options.fuselage_drag) {
     dx.velocity_ned_mps += body_to_ned * FuselageDragBody(options.dynamics, x, d) / p.mass_kg;

@@ -115,6 +115,8 @@ void SensingLoop::AlignAtRest(const PlantState& state) {
 void SensingLoop::Step(long index, double time_s, const PlantState& state, const Disturbance& disturbance,
                        const PlantState* derivative) noexcept {
   const Vec3 ground_velocity = GroundVelocity(state, disturbance);
+  SensorOutputOffsets offsets;
+  if (offsets_at_) offsets_at_(time_s, &offsets);
   if (Due(index, gnss_steps_)) {
     gnss_.Sample(time_s, state.position_ned_m, ground_velocity);
     gnss_truth_[gnss_truth_next_] = {time_s, state.position_ned_m};
@@ -128,17 +130,31 @@ void SensingLoop::Step(long index, double time_s, const PlantState& state, const
         ++raw_gnss_count_;
       }
     }
+    if (offsets_at_) {
+      SensorOutputOffsets at_validity;
+      offsets_at_(gnss.time_s, &at_validity);
+      gnss.position_ned_m += at_validity.gnss_position_ned_m;
+      gnss.velocity_ned_mps += at_validity.gnss_velocity_ned_mps;
+    }
     estimator_->FeedGnss(gnss);
   }
   const Mat3 body_to_ned = RotationBodyToNed(state.euler_rad);
   if (Due(index, heading_steps_)) {
     if (heading_.type() == HeadingSensorType::kMagnetometer) {
-      estimator_->FeedMagnetometer(heading_.SampleMagnetometer(time_s, body_to_ned));
+      MagnetometerSample sample = heading_.SampleMagnetometer(time_s, body_to_ned);
+      sample.field_body_t += offsets.magnetometer_body_t;
+      estimator_->FeedMagnetometer(sample);
     } else {
-      estimator_->FeedYaw(heading_.SampleYaw(time_s, state.euler_rad.z()));
+      YawSample sample = heading_.SampleYaw(time_s, state.euler_rad.z());
+      sample.yaw_rad += offsets.yaw_rad;
+      estimator_->FeedYaw(sample);
     }
   }
-  if (Due(index, baro_steps_)) estimator_->FeedBaro(baro_.Sample(time_s, state.position_ned_m.z()));
+  if (Due(index, baro_steps_)) {
+    BaroSample sample = baro_.Sample(time_s, state.position_ned_m.z());
+    sample.altitude_m += offsets.baro_altitude_m;
+    estimator_->FeedBaro(sample);
+  }
   if (Due(index, imu_steps_) && derivative != nullptr) {
     // The kinematic wind's acceleration over the last IMU period: a gust step is seen as an impulse (header).
     const double imu_period = static_cast<double>(imu_steps_) * plant_step_s_;
@@ -147,7 +163,10 @@ void SensingLoop::Step(long index, double time_s, const PlantState& state, const
                                        : Vec3::Zero();
     previous_kinematic_wind_ = disturbance.wind_kinematic_ned_mps;
     has_previous_wind_ = true;
-    estimator_->FeedImu(imu_.Sample(time_s, ImuTruthFromPlant(state, *derivative, wind_acceleration)));
+    ImuSample sample = imu_.Sample(time_s, ImuTruthFromPlant(state, *derivative, wind_acceleration));
+    sample.accel_mps2 += offsets.accel_mps2;
+    sample.gyro_radps += offsets.gyro_radps;
+    estimator_->FeedImu(sample);
   }
 }
 

@@ -15,6 +15,7 @@
 #include <stdexcept>
 
 #include "helitrack/io/config_reader.hpp"
+#include "helitrack/io/range_option.hpp"
 #include "helitrack/io/results_io.hpp"
 #include "helitrack/study/journal.hpp"
 
@@ -24,31 +25,11 @@ namespace {
 namespace fs = std::filesystem;
 
 ScaledSetting ParseScale(const std::string& text) {
-  const std::size_t eq = text.find('=');
-  const std::size_t colon = text.find(':', eq == std::string::npos ? 0 : eq);
-  if (eq == std::string::npos || eq == 0 || colon == std::string::npos) {
-    throw io::ConfigError("--scale '" + text + "': expected KEY=LOW:HIGH, e.g. vehicle.mass_kg=0.9:1.1");
-  }
+  const io::RangeOption range = io::ParseRangeOption(text, io::RangeOptionRules{});
   ScaledSetting s;
-  s.key = text.substr(0, eq);
-  const auto number = [&](const std::string& part) {
-    std::size_t used = 0;
-    double v = 0.0;
-    try {
-      v = std::stod(part, &used);
-    } catch (const std::exception&) {
-      used = 0;
-    }
-    if (used == 0 || used != part.size() || !std::isfinite(v)) {
-      throw io::ConfigError("--scale " + s.key + ": '" + part + "' is not a finite number");
-    }
-    return v;
-  };
-  s.low = number(text.substr(eq + 1, colon - eq - 1));
-  s.high = number(text.substr(colon + 1));
-  if (!(s.low <= s.high)) {
-    throw io::ConfigError(fmt::format("--scale {}: LOW {} must not exceed HIGH {}", s.key, s.low, s.high));
-  }
+  s.key = range.key;
+  s.low = range.low;
+  s.high = range.high;
   return s;
 }
 
@@ -70,7 +51,6 @@ nlohmann::json Lookup(const nlohmann::json& resolved, const std::string& key) {
   return *node;
 }
 
-std::string FormatNumber(double v) { return fmt::format("{:.17g}", v); }
 
 // Draws every factor of one sample from `rng`, in the order of the --scale options, element after element.
 void DrawFactors(const std::vector<ScaledSetting>& scales, std::mt19937_64& rng, RobustnessSample* sample) {
@@ -91,11 +71,11 @@ void MakeOverrides(const std::vector<ScaledSetting>& scales, const std::vector<s
     const std::vector<double>& f = sample->factors[j];
     std::string value;
     if (s.nominal.is_number()) {
-      value = FormatNumber(s.nominal.get<double>() * f[0]);
+      value = io::FormatExactNumber(s.nominal.get<double>() * f[0]);
     } else {
       value = "[";
       for (std::size_t i = 0; i < s.nominal.size(); ++i) {
-        value += fmt::format("{}{}", i ? "," : "", FormatNumber(s.nominal[i].get<double>() * f[i]));
+        value += fmt::format("{}{}", i ? "," : "", io::FormatExactNumber(s.nominal[i].get<double>() * f[i]));
       }
       value += "]";
     }
@@ -133,7 +113,7 @@ PlantStepChoice ChoosePlantStep(const RobustnessSettings& o, const std::vector<S
   ParallelFor(steps.size() * controllers.size(), jobs, [&](std::size_t job) {
     const std::size_t s = job / controllers.size(), c = job % controllers.size();
     std::vector<std::string> overrides = o.overrides;
-    overrides.push_back("plant.step_s=" + FormatNumber(steps[s]));
+    overrides.push_back("plant.step_s=" + io::FormatExactNumber(steps[s]));
     io::Scenario scenario;
     try {
       scenario = io::LoadScenario(o.scenario_file, {overrides, controllers[c].file});
@@ -189,7 +169,7 @@ RobustnessPlan RobustnessPlan::Prepare(const RobustnessSettings& o, int jobs) {
     const io::Scenario per_controller = io::LoadScenario(o.scenario_file, {o.overrides, file});
     const std::string base = file.empty() ? per_controller.controller.TypeName() : fs::path(file).stem().string();
     const std::string name = UniqueName(base, &names);
-    plan.controllers.push_back(StudyController{name, file, per_controller.vehicle, per_controller.resolved});
+    plan.controllers.push_back(StudyController{name, file, per_controller.design_vehicle, per_controller.resolved});
     plan.notes.insert(plan.notes.end(), per_controller.notes.begin(), per_controller.notes.end());
     plan.input_files.insert(plan.input_files.end(), per_controller.input_files.begin(),
                             per_controller.input_files.end());
@@ -200,7 +180,7 @@ RobustnessPlan RobustnessPlan::Prepare(const RobustnessSettings& o, int jobs) {
     }
     plan.plant_step = ChoosePlantStep(o, plan.controllers, nominal.simulation.plant_step_s, jobs);
     // The chosen step is one more override of every flight: it shows in robustness.json and in study.json.
-    plan.settings.overrides.push_back("plant.step_s=" + FormatNumber(plan.plant_step->chosen_step_s));
+    plan.settings.overrides.push_back("plant.step_s=" + io::FormatExactNumber(plan.plant_step->chosen_step_s));
   }
   const std::vector<std::string>& base_overrides = plan.settings.overrides;
   // The first draw of every sample comes from one std::mt19937_64(seed), sample after sample (so a study's samples
@@ -312,14 +292,14 @@ RobustnessReport Summarise(const RobustnessPlan& plan, const std::vector<FlightR
       const RunMetrics& m = records.at(c * n_samples + k).metrics;
       csv += cs.name + "," + std::to_string(k);
       for (const std::vector<double>& f : plan.samples[k].factors)
-        for (double v : f) csv += fmt::format(",{}", FormatNumber(v));
+        for (double v : f) csv += fmt::format(",{}", io::FormatExactNumber(v));
       // recovery_time_s: empty without a gust, inf when the error never stayed below 0.1 m within the run.
       const std::string recovery_cell = !m.max_pos_error_after_gust_m ? ""
-                                        : m.recovery_time_s           ? FormatNumber(*m.recovery_time_s)
+                                        : m.recovery_time_s           ? io::FormatExactNumber(*m.recovery_time_s)
                                                                       : "inf";
-      csv += fmt::format(",{},{},{},{},{},{},{}\n", FormatNumber(m.rms_pos_error_last10s_m),
-                         m.max_pos_error_after_gust_m ? FormatNumber(*m.max_pos_error_after_gust_m) : "",
-                         FormatNumber(m.max_pos_error_m), FormatNumber(m.saturated_fraction),
+      csv += fmt::format(",{},{},{},{},{},{},{}\n", io::FormatExactNumber(m.rms_pos_error_last10s_m),
+                         m.max_pos_error_after_gust_m ? io::FormatExactNumber(*m.max_pos_error_after_gust_m) : "",
+                         io::FormatExactNumber(m.max_pos_error_m), io::FormatExactNumber(m.saturated_fraction),
                          m.inputs_within_limits ? 1 : 0, m.failed ? 1 : 0, recovery_cell);
       cs.failed += m.failed ? 1 : 0;
       cs.inputs_outside_limits += m.inputs_within_limits ? 0 : 1;

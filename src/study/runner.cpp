@@ -10,6 +10,7 @@
 #include <thread>
 
 #include "helitrack/io/results_io.hpp"
+#include "helitrack/io/scenario_flight.hpp"
 #include "helitrack/math/statistics.hpp"
 
 namespace helitrack::study {
@@ -18,10 +19,16 @@ FlightOutcome FlyFlight(const Flight& flight, std::size_t index, bool keep_resul
   FlightOutcome outcome;
   outcome.record.index = index;
   const io::Scenario& sc = flight.scenario;
-  const auto trajectory = io::MakeTrajectory(sc.trajectory);
-  const auto controller = io::MakeController(flight.design_vehicle, sc.controller);
-  SimulationResult result = Simulate(sc.vehicle, sc.simulation, *trajectory, *controller);
-  outcome.record.metrics = ComputeMetrics(sc.vehicle, sc.simulation, result);
+  // The metrics accumulate as the flight goes; the samples are kept only when asked, so a study's memory does not
+  // grow with its flights' length.
+  MetricsAccumulator metrics(sc.vehicle, sc.simulation);
+  SimulateOptions sinks;
+  sinks.keep_samples = keep_result;
+  sinks.on_sample = [&metrics](const SimulationSample& sample) { metrics.Add(sample); };
+  io::ScenarioFlightOptions options;
+  options.design_vehicle = &flight.design_vehicle;
+  SimulationResult result = io::FlyScenario(sc, sinks, options);
+  outcome.record.metrics = metrics.Finish(result);
   outcome.record.failure_reason = result.failure_reason;
   if (keep_result) {
     outcome.summary = io::MakeSummary(sc.resolved, outcome.record.metrics, result);

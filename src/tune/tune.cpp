@@ -13,6 +13,7 @@
 #include <stdexcept>
 
 #include "helitrack/io/config_reader.hpp"
+#include "helitrack/io/range_option.hpp"
 #include "helitrack/io/scenario_io.hpp"
 #include "helitrack/math/statistics.hpp"
 
@@ -21,22 +22,9 @@ namespace {
 
 namespace fs = std::filesystem;
 
-double ParseNumber(const std::string& text, const std::string& option) {
-  std::size_t used = 0;
-  double v = 0.0;
-  try {
-    v = std::stod(text, &used);
-  } catch (const std::exception&) {
-    used = 0;
-  }
-  if (used == 0 || used != text.size() || !std::isfinite(v))
-    throw io::ConfigError(option + ": '" + text + "' is not a finite number");
-  return v;
-}
-
 std::string FormatValue(double v, bool integer) {
   // Integers as integers; other numbers in the shortest form that reads back to the same double.
-  return integer ? fmt::format("{}", static_cast<long long>(std::llround(v))) : fmt::format("{}", v);
+  return integer ? fmt::format("{}", static_cast<long long>(std::llround(v))) : io::FormatExactNumber(v);
 }
 
 // The node at a dotted path of the resolved controller, or nullptr.
@@ -61,12 +49,15 @@ double Ratio(double candidate, double reference, double floor) { return candidat
 }  // namespace
 
 SearchParameter ParseSearch(const std::string& text) {
+  io::RangeOptionRules rules;
+  rules.option = "--search";
+  rules.example = "outer.horizontal.input_weight=1:100:log";
+  rules.log_allowed = true;
+  rules.empty_allowed = false;
+  const io::RangeOption range = io::ParseRangeOption(text, rules);
   SearchParameter p;
   p.text = text;
-  const std::size_t eq = text.find('=');
-  if (eq == std::string::npos || eq == 0)
-    throw io::ConfigError("--search '" + text + "': expected KEY=LOW:HIGH[:log], e.g. outer.horizontal.input_weight=1:100:log");
-  std::string key = text.substr(0, eq);
+  std::string key = range.key;
   if (key.rfind("controller.", 0) == 0) key = key.substr(11);
   const std::size_t bracket = key.find('[');
   if (bracket != std::string::npos) {
@@ -83,18 +74,9 @@ SearchParameter ParseSearch(const std::string& text) {
     key = key.substr(0, bracket);
   }
   p.key = key;
-  const std::string display = "--search " + text.substr(0, eq);
-  std::vector<std::string> parts;
-  std::stringstream range(text.substr(eq + 1));
-  std::string part;
-  while (std::getline(range, part, ':')) parts.push_back(part);
-  if (parts.size() < 2 || parts.size() > 3 || (parts.size() == 3 && parts[2] != "log"))
-    throw io::ConfigError(display + ": expected LOW:HIGH or LOW:HIGH:log after '=', got '" + text.substr(eq + 1) + "'");
-  p.low = ParseNumber(parts[0], display);
-  p.high = ParseNumber(parts[1], display);
-  p.log = parts.size() == 3;
-  if (!(p.low < p.high)) throw io::ConfigError(fmt::format("{}: LOW {} must be below HIGH {}", display, p.low, p.high));
-  if (p.log && !(p.low > 0.0)) throw io::ConfigError(fmt::format("{}: a log scale needs LOW > 0, got {}", display, p.low));
+  p.low = range.low;
+  p.high = range.high;
+  p.log = range.log;
   return p;
 }
 
@@ -102,7 +84,7 @@ void SetWeight(const std::string& assignment, ObjectiveWeights* w) {
   const std::size_t eq = assignment.find('=');
   const std::string name = assignment.substr(0, eq);
   if (eq == std::string::npos) throw io::ConfigError("--weight '" + assignment + "': expected NAME=VALUE");
-  const double value = ParseNumber(assignment.substr(eq + 1), "--weight " + name);
+  const double value = io::ParseFiniteNumber(assignment.substr(eq + 1), "--weight " + name);
   const std::map<std::string, double*> fields = {
       {"rms_last10s", &w->rms_last10s},       {"peak_after_gust", &w->peak_after_gust}, {"recovery", &w->recovery},
       {"travel", &w->travel},                 {"saturation", &w->saturation},
@@ -196,7 +178,7 @@ TunePlan TunePlan::Prepare(const TuneSettings& s, int jobs) {
     TrainingScenario t;
     t.file = file;
     t.name = base.name;
-    t.design_vehicle = base.vehicle;
+    t.design_vehicle = base.design_vehicle;
     const GustSettings& g = base.simulation.gust;
     t.gust = g.enabled && g.onset_s <= base.simulation.duration_s;
     t.time_after_onset_s = t.gust ? base.simulation.duration_s - g.onset_s : 0.0;

@@ -2,7 +2,7 @@
 #include <gtest/gtest.h>
 
 #include "allocation_counter.hpp"
-#include "helitrack/control/error_state_ekf.hpp"
+#include "helitrack/estimation/error_state_ekf.hpp"
 #include "helitrack/math/rotation.hpp"
 
 namespace helitrack {

@@ -12,7 +12,7 @@
 #include <string>
 #include <vector>
 
-#include "helitrack/control/error_state_ekf.hpp"
+#include "helitrack/estimation/error_state_ekf.hpp"
 #include "helitrack/math/chi_square.hpp"
 #include "helitrack/sim/sensing.hpp"
 #include "helitrack/sim/sensor_profiles.hpp"

@@ -7,7 +7,7 @@
 #include <functional>
 #include <random>
 
-#include "helitrack/control/error_state_ekf.hpp"
+#include "helitrack/estimation/error_state_ekf.hpp"
 #include "helitrack/math/rotation.hpp"
 #include "helitrack/math/second_order_moments.hpp"
 #include "test_util.hpp"

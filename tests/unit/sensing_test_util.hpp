@@ -5,7 +5,7 @@
 // omega_dot = gamma_dot eta_dot + gamma eta_ddot (Section IV's gamma = H^-1).
 #include <cmath>
 
-#include "helitrack/control/state_estimator.hpp"
+#include "helitrack/estimation/state_estimator.hpp"
 #include "helitrack/math/rotation.hpp"
 #include "helitrack/sim/sensors.hpp"
 

@@ -45,6 +45,7 @@ class CascadedPid final : public TrackingController {
 
   double SamplePeriod() const override { return settings_.sample_time_s; }
   void Reset() noexcept override;
+  [[nodiscard]] bool AppliesInnerLoopCommandOffset() const override { return true; }
   ControlStatus Step(const Measurement& measurement, const ReferenceSample& reference,
                      ControllerOutput* output) noexcept override;
 

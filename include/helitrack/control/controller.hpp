@@ -7,23 +7,9 @@
 #include "helitrack/control/status.hpp"
 #include "helitrack/math/types.hpp"
 #include "helitrack/model/helicopter.hpp"
+#include "helitrack/model/measurement.hpp"
 
 namespace helitrack {
-
-/// What a controller measures at one sample: full state feedback, with the ground velocity Pdot that a GPS/INS
-/// gives (with a kinematic wind that is V + V_wind, not the plant's V).
-struct Measurement {
-  double time_s = 0.0;
-  Vec3 position_ned_m = Vec3::Zero();
-  Vec3 velocity_ned_mps = Vec3::Zero();  ///< ground velocity Pdot
-  Vec3 euler_rad = Vec3::Zero();
-  Vec3 omega_body_radps = Vec3::Zero();
-
-  [[nodiscard]] bool AllFinite() const {
-    return std::isfinite(time_s) && position_ned_m.allFinite() && velocity_ned_mps.allFinite() &&
-           euler_rad.allFinite() && omega_body_radps.allFinite();
-  }
-};
 
 /// What a controller outputs at one sample.
 struct ControllerOutput {
@@ -31,6 +17,14 @@ struct ControllerOutput {
   Vec3 euler_desired_rad = Vec3::Zero();  ///< attitude the inner loop tracks (for logs and figures)
   bool saturated = false;                 ///< a limit was applied somewhere in the cascade this sample
   ControlStatus status = ControlStatus::kOk;
+};
+
+/// An additive offset on the command a cascade's outer (position) loop hands its inner (attitude) loop: the
+/// attitude the inner loop is asked to track and the main-rotor thrust. An injection point of the closed loop
+/// (sim/closed_loop.hpp), for loop breaks and excitation at the outer/inner interface; zero by default.
+struct InnerLoopCommandOffset {
+  Vec3 euler_rad = Vec3::Zero();  ///< added to (phi_d, theta_d, psi_d) [rad]
+  double thrust_main_n = 0.0;     ///< added to the main-rotor thrust command T_M [N]
 };
 
 /// A tracking controller called once per sample at its own fixed period. Step() never allocates, never throws,
@@ -44,6 +38,14 @@ class TrackingController {
   virtual void Reset() noexcept = 0;
   virtual ControlStatus Step(const Measurement& measurement, const ReferenceSample& reference,
                              ControllerOutput* output) noexcept = 0;
+  /// Whether the controller is a cascade that applies InnerLoopCommandOffset (the shipped ones do).
+  [[nodiscard]] virtual bool AppliesInnerLoopCommandOffset() const { return false; }
+  /// The offset applied from the next Step() on; not cleared by Reset() (it is an input, not a state).
+  void SetInnerLoopCommandOffset(const InnerLoopCommandOffset& offset) noexcept { inner_loop_offset_ = offset; }
+  [[nodiscard]] const InnerLoopCommandOffset& inner_loop_command_offset() const noexcept { return inner_loop_offset_; }
+
+ private:
+  InnerLoopCommandOffset inner_loop_offset_;
 };
 
 }  // namespace helitrack

@@ -31,6 +31,7 @@ class MpcBacksteppingController final : public TrackingController {
 
   double SamplePeriod() const override { return settings_.inner_sample_time_s; }
   void Reset() noexcept override;
+  [[nodiscard]] bool AppliesInnerLoopCommandOffset() const override { return true; }
   ControlStatus Step(const Measurement& measurement, const ReferenceSample& reference,
                      ControllerOutput* output) noexcept override;
 

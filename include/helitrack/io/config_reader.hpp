@@ -6,6 +6,7 @@
 #include <memory>
 #include <cstdint>
 #include <nlohmann/json.hpp>
+#include <optional>
 #include <span>
 #include <stdexcept>
 #include <string>
@@ -54,6 +55,10 @@ std::string RenameFields(const std::string& message, const std::vector<std::pair
 inline std::string OneOfMessage(const std::string& key_path, const std::string& names, const std::string& got) {
   return FieldError(key_path, "one of " + names, "'" + got + "'");
 }
+
+/// The key of `known` closest to `key` (a typo: at most two edits, fewer than a third of its letters), or nothing
+/// when none is close or two are equally close. For "did you mean" in unknown-setting messages.
+std::optional<std::string> ClosestKey(const std::string& key, const std::vector<std::string>& known);
 
 class ConfigReader {
  public:

@@ -10,6 +10,7 @@
 #include <nlohmann/json.hpp>
 #include <optional>
 #include <stdexcept>
+#include <span>
 #include <string>
 #include <string_view>
 #include <vector>
@@ -36,6 +37,19 @@ RunMetrics MetricsFromJson(const nlohmann::json& json);
 /// The summary document: scenario as resolved, metrics, timing, failure.
 nlohmann::json MakeSummary(const nlohmann::json& resolved_scenario, const RunMetrics& metrics,
                            const SimulationResult& result);
+
+/// A numeric column of timeseries.csv: its header name (with its unit), its value at a sample, and how it is
+/// printed (`precision` significant digits, or decimals when `fixed`).
+struct TimeseriesColumn {
+  const char* name;
+  double (*value)(const SimulationSample&);
+  int precision = 9;
+  bool fixed = false;
+};
+/// The truth's columns, in file order; `saturated` and `status` follow them.
+std::span<const TimeseriesColumn> TimeseriesColumns();
+/// The estimator's columns (sensing active), after `status`; `estimator_status` follows them.
+std::span<const TimeseriesColumn> TimeseriesEstimateColumns();
 
 /// timeseries.csv written row by row as the flight goes (memory stays flat however long the run): the header names
 /// each column and its unit, one row per controller sample.

@@ -27,7 +27,9 @@ struct Scenario {
   /// Every file the scenario was read from (scenario, vehicle, controller, the `file` trajectory's CSV): a result
   /// folder may not contain them.
   std::vector<std::string> input_files;
-  HelicopterParameters vehicle;
+  HelicopterParameters vehicle;  ///< the vehicle flown: the world
+  /// The vehicle the controller is designed on and the estimator assumes (`design_vehicle:`; default: `vehicle`).
+  HelicopterParameters design_vehicle;
   SimulationSettings simulation;
   TrajectoryConfig trajectory;
   ControllerConfig controller;

@@ -15,6 +15,7 @@ struct Disturbance {
   /// kinematic wind, so the kinematic wind itself causes no drag (docs/plant-fidelity.md) [m/s].
   Vec3 wind_air_ned_mps = Vec3::Zero();
   Vec3 force_ned_n = Vec3::Zero();     ///< additional force in NED (e.g. drag, a test side force) [N]
+  Vec3 force_body_n = Vec3::Zero();    ///< additional force in body axes, turning with the airframe [N]
   Vec3 torque_body_nm = Vec3::Zero();  ///< additional body torque [N m]
 };
 

@@ -6,10 +6,11 @@
 #include <memory>
 #include <optional>
 #include <string>
+#include <utility>
 #include <vector>
 
-#include "helitrack/control/error_state_ekf.hpp"
-#include "helitrack/control/state_estimator.hpp"
+#include "helitrack/estimation/error_state_ekf.hpp"
+#include "helitrack/estimation/state_estimator.hpp"
 #include "helitrack/model/helicopter.hpp"
 #include "helitrack/sim/sensors.hpp"
 
@@ -42,6 +43,20 @@ std::optional<std::string> ValidateSensingSettings(const SensingSettings& settin
 std::optional<std::string> ValidateEkfWithSensors(const ErrorStateEkfSettings& ekf, const SensorSettings& sensors,
                                                   const PlantState& initial_state);
 
+/// Additive offsets on what the sensors output, before the estimator reads it: the sensor injection points of the
+/// closed loop (sim/closed_loop.hpp). Units and frames of the samples they offset.
+struct SensorOutputOffsets {
+  Vec3 accel_mps2 = Vec3::Zero();         ///< IMU specific force, body axes
+  Vec3 gyro_radps = Vec3::Zero();         ///< IMU angular rate, body axes
+  Vec3 gnss_position_ned_m = Vec3::Zero();
+  Vec3 gnss_velocity_ned_mps = Vec3::Zero();
+  Vec3 magnetometer_body_t = Vec3::Zero();
+  double yaw_rad = 0.0;                   ///< dual-antenna yaw
+  double baro_altitude_m = 0.0;
+};
+/// The offsets at a time: for GNSS the solution's time of validity, for the others the sample's time.
+using SensorOutputOffsetsAt = std::function<void(double time_s, SensorOutputOffsets* offsets)>;
+
 /// Sensors + estimator of one run. Setup allocates; Step never does.
 class SensingLoop {
  public:
@@ -59,6 +74,8 @@ class SensingLoop {
   /// Runs the sensors with the vehicle at rest at `state` from time -duration to 0 (exclusive), long enough for
   /// the estimator's alignment: the vehicle on its pad before take-off.
   void AlignAtRest(const PlantState& state);
+  /// Offsets added to every sample from now on (empty: none, the default). Not applied during AlignAtRest's pad.
+  void SetOutputOffsets(SensorOutputOffsetsAt offsets_at) { offsets_at_ = std::move(offsets_at); }
   [[nodiscard]] double AlignmentDuration() const;
 
   [[nodiscard]] EstimatorOutput Estimate() const;
@@ -77,6 +94,7 @@ class SensingLoop {
   HeadingSensor heading_;
   BaroSensor baro_;
   std::unique_ptr<StateEstimator> estimator_;
+  SensorOutputOffsetsAt offsets_at_;
   Vec3 previous_kinematic_wind_ = Vec3::Zero();
   bool has_previous_wind_ = false;
   // Truth at each GNSS time of validity, to score the raw solutions (a ring; sized at construction).

@@ -12,7 +12,7 @@
 #include <string>
 #include <vector>
 
-#include "helitrack/control/state_estimator.hpp"
+#include "helitrack/estimation/state_estimator.hpp"
 #include "helitrack/math/types.hpp"
 #include "helitrack/math/validation.hpp"
 #include "helitrack/model/helicopter.hpp"

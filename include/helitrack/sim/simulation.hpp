@@ -35,10 +35,20 @@ struct TurbulenceSettings {
   WindEntry entry = WindEntry::kDrag;
 };
 
+/// The actuator path between the controller and the servos (the closed loop applies it; docs/closed-loop.md).
+struct ActuatorPathSettings {
+  /// Transport delay of the commands: computation plus servo latency, a whole multiple of the plant step [s].
+  double delay_s = 0.0;
+  /// Per channel (T_M, T_T, a, b): the fraction of the command the vehicle realises (a worn linkage, a rotor with
+  /// less authority); 1 is nominal.
+  Vec4 effectiveness = Vec4::Ones();
+};
+
 struct SimulationSettings {
   double duration_s = 40.0;
   double plant_step_s = 0.001;  ///< RK4 step; the controller period must be an integer multiple of it
   PlantOptions plant;
+  ActuatorPathSettings actuators;
   PlantState initial_state;
   GustSettings gust;
   TurbulenceSettings turbulence;
@@ -98,7 +108,12 @@ struct SimulateOptions {
   bool keep_samples = true;
 };
 
-/// Runs the closed loop from settings.initial_state for settings.duration_s. The controller is Reset() first.
+class ClosedLoop;
+/// Flies `loop` from where it is to its end with the sinks of `options` subscribed while it flies, and takes its
+/// result. Simulate and the scenario flights (io/scenario_flight.hpp) use it.
+SimulationResult RunClosedLoop(ClosedLoop& loop, const SimulateOptions& options);
+
+/// Runs the closed loop (sim/closed_loop.hpp) from settings.initial_state for settings.duration_s. The controller is Reset() first.
 /// Stops early, marked failed, when the state becomes non-finite or the error exceeds the divergence bound.
 SimulationResult Simulate(const HelicopterParameters& params, const SimulationSettings& settings,
                           const Trajectory& trajectory, TrackingController& controller);

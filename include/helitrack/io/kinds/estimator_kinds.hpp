@@ -4,8 +4,8 @@
 #include <memory>
 #include <variant>
 
-#include "helitrack/control/error_state_ekf.hpp"
-#include "helitrack/control/state_estimator.hpp"
+#include "helitrack/estimation/error_state_ekf.hpp"
+#include "helitrack/estimation/state_estimator.hpp"
 #include "helitrack/io/kind_table.hpp"
 #include "helitrack/io/kinds/sensor_kinds.hpp"
 #include "helitrack/model/plant_state.hpp"

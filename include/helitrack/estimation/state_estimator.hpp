@@ -6,8 +6,8 @@
 #include <array>
 #include <cstdint>
 
-#include "helitrack/control/controller.hpp"
 #include "helitrack/math/types.hpp"
+#include "helitrack/model/measurement.hpp"
 
 namespace helitrack {
 

@@ -33,7 +33,7 @@
 #include <Eigen/Core>
 #include <Eigen/Geometry>
 
-#include "helitrack/control/state_estimator.hpp"
+#include "helitrack/estimation/state_estimator.hpp"
 #include "helitrack/math/validation.hpp"
 
 namespace helitrack {

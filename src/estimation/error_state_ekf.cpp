@@ -1,4 +1,4 @@
-#include "helitrack/control/error_state_ekf.hpp"
+#include "helitrack/estimation/error_state_ekf.hpp"
 
 #include <cmath>
 
