@@ -90,22 +90,22 @@ int RunCli(int argc, char** argv) {
   RobustnessCliOptions robustness;
   CLI::App* robustness_cmd = app.add_subcommand(
       "robustness", "Seeded Monte Carlo of model error and disturbance: scaled settings, the same samples per controller");
-  robustness_cmd->add_option("scenario", robustness.scenario_file, "Scenario YAML file")->required();
+  robustness_cmd->add_option("scenario", robustness.study.scenario_file, "Scenario YAML file")->required();
   robustness_cmd
-      ->add_option("--scale", robustness.scales,
+      ->add_option("--scale", robustness.study.scales,
                    "KEY=LOW:HIGH: multiply the setting (each element of a list) by a uniform factor (repeatable)")
       ->required()
       ->expected(1)
       ->multi_option_policy(CLI::MultiOptionPolicy::TakeAll);
-  robustness_cmd->add_option("--samples", robustness.samples, "Number of samples")->capture_default_str();
-  robustness_cmd->add_option("--seed", robustness.seed, "Seed of the factors (std::mt19937_64)")
+  robustness_cmd->add_option("--samples", robustness.study.samples, "Number of samples")->capture_default_str();
+  robustness_cmd->add_option("--seed", robustness.study.seed, "Seed of the factors (std::mt19937_64)")
       ->check(kSeedValidator)
       ->capture_default_str();
-  robustness_cmd->add_option("--controllers", robustness.controller_files,
+  robustness_cmd->add_option("--controllers", robustness.study.controller_files,
                              "Controller YAML files (default: the scenario's)");
   robustness_cmd->add_option("--out", robustness.out_dir, "Results folder (default: results/robustness_<scenario>)");
-  AddOverrides(robustness_cmd, &robustness.overrides, "Override a scenario setting, KEY=VALUE (repeatable)");
-  robustness_cmd->add_flag("--timeseries", robustness.timeseries,
+  AddOverrides(robustness_cmd, &robustness.study.overrides, "Override a scenario setting, KEY=VALUE (repeatable)");
+  robustness_cmd->add_flag("--timeseries", robustness.study.timeseries,
                            "Also write each flight's timeseries.csv and summary.json (<controller>/sample_<k>/)");
   AddStudyOptions(robustness_cmd, &robustness.jobs, &robustness.quiet);
   AddAllowLargeWork(robustness_cmd, &robustness.allow_large_work);
@@ -119,7 +119,7 @@ int RunCli(int argc, char** argv) {
       ->check(CLI::IsMember({"scenario", "auto"}))
       ->capture_default_str();
   robustness_cmd
-      ->add_option("--plant-step-tolerance", robustness.plant_step_tolerance_m,
+      ->add_option("--plant-step-tolerance", robustness.study.plant_step_tolerance_m,
                    "With --plant-step auto: the largest change of rms last 10 s, peak after gust and max error [m]")
       ->capture_default_str();
 #ifdef HELITRACK_HAVE_MPI
@@ -145,29 +145,29 @@ int RunCli(int argc, char** argv) {
   TuneCliOptions tune;
   CLI::App* tune_cmd = app.add_subcommand(
       "tune", "Search controller settings that fly the training scenarios best under model error (docs/tuning.md)");
-  tune_cmd->add_option("--controller", tune.controller_file, "Base controller YAML file (the template of tuned.yaml)")
+  tune_cmd->add_option("--controller", tune.study.controller_file, "Base controller YAML file (the template of tuned.yaml)")
       ->required();
   tune_cmd
-      ->add_option("--search", tune.search,
+      ->add_option("--search", tune.study.search,
                    "A setting of the controller file and its range, KEY=LOW:HIGH[:log]; KEY[i] or KEY[i,j] for list "
                    "elements (repeatable)")
       ->required();
-  tune_cmd->add_option("--scenarios", tune.scenario_files, "Training scenario YAML files")->required();
-  tune_cmd->add_option("--reference", tune.reference_file,
+  tune_cmd->add_option("--scenarios", tune.study.scenario_files, "Training scenario YAML files")->required();
+  tune_cmd->add_option("--reference", tune.study.reference_file,
                        "Controller the objective is normalised by (default: the base controller)");
-  tune_cmd->add_option("--scale", tune.scales, "Model error per sample, KEY=LOW:HIGH, as robustness --scale (repeatable)");
-  tune_cmd->add_option("--samples", tune.samples, "Monte Carlo samples per scenario (default: 4 with --scale, else 1)")
+  tune_cmd->add_option("--scale", tune.study.scales, "Model error per sample, KEY=LOW:HIGH, as robustness --scale (repeatable)");
+  tune_cmd->add_option("--samples", tune.study.samples, "Monte Carlo samples per scenario (default: 4 with --scale, else 1)")
       ->check(CLI::PositiveNumber);
-  tune_cmd->add_option("--budget", tune.budget, "Objective evaluations in all (each flies every scenario and sample)")
+  tune_cmd->add_option("--budget", tune.study.budget, "Objective evaluations in all (each flies every scenario and sample)")
       ->capture_default_str();
-  tune_cmd->add_option("--seed", tune.seed, "Seed of the samples and of the optimiser")
+  tune_cmd->add_option("--seed", tune.study.seed, "Seed of the samples and of the optimiser")
       ->check(kSeedValidator)
       ->capture_default_str();
   tune_cmd->add_option("--weight", tune.weights, "An objective weight, NAME=VALUE (docs/tuning.md; repeatable)");
-  tune_cmd->add_option("--global-fraction", tune.global_fraction, "Share of the budget for the global stage")
+  tune_cmd->add_option("--global-fraction", tune.study.global_fraction, "Share of the budget for the global stage")
       ->capture_default_str();
   tune_cmd->add_option("--out", tune.out_dir, "Results folder (default: results/tune_<controller file stem>)");
-  AddOverrides(tune_cmd, &tune.overrides, "Override a setting of every scenario, KEY=VALUE (repeatable)");
+  AddOverrides(tune_cmd, &tune.study.overrides, "Override a setting of every scenario, KEY=VALUE (repeatable)");
   AddAllowLargeWork(tune_cmd, &tune.allow_large_work);
   AddStudyOptions(tune_cmd, &tune.jobs, &tune.quiet);
 #ifdef HELITRACK_HAVE_MPI

@@ -25,14 +25,14 @@ namespace {
 
 void PrintReport(const RobustnessCliOptions& o, const study::RobustnessPlan& plan, const study::RobustnessRun& run,
                  bool resumed) {
-  fmt::print("{}: {} samples, seed {}\n", plan.scenario_name, o.samples, o.seed);
+  fmt::print("{}: {} samples, seed {}\n", plan.scenario_name, o.study.samples, o.study.seed);
   if (resumed) {
     fmt::print("resumed: {} of {} flights were in the journal, {} flown now\n", plan.FlightCount() - run.flown,
                plan.FlightCount(), run.flown);
   }
   if (plan.plant_step) {
     fmt::print("plant step {} s (pilot at {} s, tolerance {} m):", plan.plant_step->chosen_step_s,
-               plan.plant_step->reference_step_s, o.plant_step_tolerance_m);
+               plan.plant_step->reference_step_s, o.study.plant_step_tolerance_m);
     for (const auto& [step, difference] : plan.plant_step->candidates) fmt::print(" {} s: {:.3g} m;", step, difference);
     fmt::print("\n");
   }
@@ -41,7 +41,7 @@ void PrintReport(const RobustnessCliOptions& o, const study::RobustnessPlan& pla
     if (s.redraws > 0) fmt::print("sample {} redrawn {} time(s): {}\n", k, s.redraws, s.rejected_reason);
   }
   for (const study::ControllerSummary& c : run.report.controllers) {
-    fmt::print("{:<32} failed {}/{}", c.name, c.failed, o.samples);
+    fmt::print("{:<32} failed {}/{}", c.name, c.failed, o.study.samples);
     const nlohmann::json& rms = c.rms_pos_error_last10s_m;
     const nlohmann::json& peak = c.max_pos_error_after_gust_m;
     if (!rms.is_null()) {
@@ -62,15 +62,15 @@ void PrintReport(const RobustnessCliOptions& o, const study::RobustnessPlan& pla
 // Before anything is drawn or flown: the work limits (--samples 1e9 must not exhaust memory drawing samples) and the
 // output folder (io::CheckOutputDirectory: not an input, a user's folder, '.', home ...).
 void CheckBeforeFlying(const RobustnessCliOptions& o, const std::string& out_dir) {
-  const io::Scenario nominal = io::LoadScenario(o.scenario_file, {o.overrides, ""});
-  const std::size_t controllers = std::max<std::size_t>(1, o.controller_files.size());
+  const io::Scenario nominal = io::LoadScenario(o.study.scenario_file, {o.study.overrides, ""});
+  const std::size_t controllers = std::max<std::size_t>(1, o.study.controller_files.size());
   if (!o.allow_large_work) {
-    io::CheckStudyLimits(nominal, static_cast<double>(o.samples) * static_cast<double>(controllers),
-                         fmt::format("--samples {} x {} controller(s)", o.samples, controllers));
+    io::CheckStudyLimits(nominal, static_cast<double>(o.study.samples) * static_cast<double>(controllers),
+                         fmt::format("--samples {} x {} controller(s)", o.study.samples, controllers));
   }
   std::vector<std::string> inputs = nominal.input_files;
-  for (const std::string& file : o.controller_files) {
-    const io::Scenario s = io::LoadScenario(o.scenario_file, {o.overrides, file});
+  for (const std::string& file : o.study.controller_files) {
+    const io::Scenario s = io::LoadScenario(o.study.scenario_file, {o.study.overrides, file});
     if (!o.allow_large_work) io::CheckWorkLimits(s);
     inputs.insert(inputs.end(), s.input_files.begin(), s.input_files.end());
   }
@@ -83,12 +83,10 @@ void CheckBeforeFlying(const RobustnessCliOptions& o, const std::string& out_dir
 }  // namespace
 
 int RunRobustness(const RobustnessCliOptions& o) {
-  if (o.samples < 1) throw io::ConfigError("--samples must be >= 1, got " + std::to_string(o.samples));
+  if (o.study.samples < 1) throw io::ConfigError("--samples must be >= 1, got " + std::to_string(o.study.samples));
   CheckBeforeFlying(o, o.resume_dir.empty() ? o.out_dir : o.resume_dir);
-  study::RobustnessSettings settings{o.scenario_file, o.scales,    o.samples,   o.seed,
-                                     o.controller_files, o.overrides, o.timeseries};
+  study::RobustnessSettings settings = o.study;
   settings.plant_step_auto = o.plant_step == "auto";
-  settings.plant_step_tolerance_m = o.plant_step_tolerance_m;
   study::RobustnessRunOptions options;
   options.out_dir = o.out_dir;
   if (!o.resume_dir.empty()) {

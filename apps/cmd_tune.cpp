@@ -37,17 +37,7 @@ extern "C" void OnStopSignal(int signal) { g_stop_signal = signal; }
 }  // namespace
 
 int RunTune(const TuneCliOptions& o) {
-  tune::TuneSettings s;
-  s.controller_file = o.controller_file;
-  s.reference_file = o.reference_file;
-  s.search = o.search;
-  s.scenario_files = o.scenario_files;
-  s.scales = o.scales;
-  s.samples = o.samples;
-  s.budget = o.budget;
-  s.seed = o.seed;
-  s.overrides = o.overrides;
-  s.global_fraction = o.global_fraction;
+  tune::TuneSettings s = o.study;
   for (const std::string& w : o.weights) tune::SetWeight(w, &s.weights);
 #ifdef HELITRACK_HAVE_MPI
   std::optional<study::mpi::Session> session;
@@ -84,15 +74,15 @@ int RunTune(const TuneCliOptions& o) {
                            "--budget x --samples x scenarios");
     }
   }
-  std::string command = "helitrack tune --controller " + o.controller_file;
-  for (const std::string& k : o.search) command += " --search " + k;
+  std::string command = "helitrack tune --controller " + o.study.controller_file;
+  for (const std::string& k : o.study.search) command += " --search " + k;
   command += " --scenarios";
-  for (const std::string& f : o.scenario_files) command += " " + f;
-  if (!o.reference_file.empty()) command += " --reference " + o.reference_file;
-  for (const std::string& k : o.scales) command += " --scale " + k;
-  command += fmt::format(" --samples {} --budget {} --seed {}", plan.settings.samples, o.budget, o.seed);
+  for (const std::string& f : o.study.scenario_files) command += " " + f;
+  if (!o.study.reference_file.empty()) command += " --reference " + o.study.reference_file;
+  for (const std::string& k : o.study.scales) command += " --scale " + k;
+  command += fmt::format(" --samples {} --budget {} --seed {}", plan.settings.samples, o.study.budget, o.study.seed);
   for (const std::string& w : o.weights) command += " --weight " + w;
-  for (const std::string& v : o.overrides) command += " --set " + v;
+  for (const std::string& v : o.study.overrides) command += " --set " + v;
 
   tune::TuneRunOptions options;
   options.runner.jobs = jobs;

@@ -4,6 +4,9 @@
 #include <string>
 #include <vector>
 
+#include "helitrack/study/robustness.hpp"
+#include "helitrack/tune/tune.hpp"
+
 namespace helitrack::app {
 
 /// Exit codes of every subcommand.
@@ -37,21 +40,15 @@ struct CompareCliOptions {
   bool allow_infeasible = false;
 };
 
+/// `robustness`: the library's settings, filled by the parser, and what only the command line has.
 struct RobustnessCliOptions {
-  std::string scenario_file;
-  std::vector<std::string> scales;            ///< "KEY=LOW:HIGH": factors drawn uniformly per sample
-  int samples = 20;
-  unsigned long long seed = 1;
-  std::vector<std::string> controller_files;  ///< empty: the scenario's own controller
+  study::RobustnessSettings study;
   std::string out_dir;
-  std::vector<std::string> overrides;
-  bool timeseries = false;  ///< also write every flight's timeseries.csv and summary.json
-  std::string resume_dir;   ///< finish the study in this folder (the same command line otherwise)
-  std::string plant_step = "scenario";   ///< scenario | auto (the coarsest step within the tolerance)
-  double plant_step_tolerance_m = 1e-4;  ///< with --plant-step auto [m]
-  bool mpi = false;         ///< fly over the MPI ranks (mpirun -np K); only in builds with MPI
-  int jobs = 0;             ///< worker threads; 0: every core
-  bool quiet = false;       ///< no progress line, nothing printed on success
+  std::string resume_dir;               ///< finish the study in this folder (the same command line otherwise)
+  std::string plant_step = "scenario";  ///< scenario | auto (sets study.plant_step_auto)
+  bool mpi = false;                     ///< fly over the MPI ranks (mpirun -np K); only in builds with MPI
+  int jobs = 0;                         ///< worker threads; 0: every core
+  bool quiet = false;                   ///< no progress line, nothing printed on success
   bool allow_large_work = false;
 };
 
@@ -67,18 +64,10 @@ struct SuiteCliOptions {
   bool quiet = false;       ///< no progress line, nothing printed on success
 };
 
+/// `tune`: the library's settings, filled by the parser, and what only the command line has.
 struct TuneCliOptions {
-  std::string controller_file;              ///< the base controller (the template of tuned.yaml)
-  std::string reference_file;               ///< the normaliser of the objective (empty: the base controller)
-  std::vector<std::string> search;          ///< KEY=LOW:HIGH[:log]
-  std::vector<std::string> scenario_files;  ///< training scenarios
-  std::vector<std::string> scales;          ///< model error, as robustness --scale
-  int samples = 0;                          ///< 0: 4 with --scale, else 1
-  int budget = 100;
-  unsigned long long seed = 1;
-  std::vector<std::string> weights;  ///< NAME=VALUE (tune::ObjectiveWeights)
-  double global_fraction = 0.6;
-  std::vector<std::string> overrides;
+  tune::TuneSettings study;
+  std::vector<std::string> weights;  ///< NAME=VALUE (parsed into study.weights)
   std::string out_dir;
   int jobs = 0;
   bool quiet = false;

@@ -67,13 +67,39 @@ def mark_gust(ax, onset):
         ax.axvline(onset, color="tab:red", linestyle=":", linewidth=1.0, label="gust onset")
 
 
+def tight_artists(fig):
+    """What the tight crop of `save` must keep: the figure's own list, plus the axis labels of every 3D axes.
+    matplotlib's Axes3D.get_tightbbox leaves its axis labels out (matplotlib issues 28117 and 31568, still so in
+    Debian's 3.6), so bbox_inches="tight" alone cut the z label of fig2 off at the right edge."""
+    labels = [axis.label for ax in fig.axes if hasattr(ax, "zaxis") for axis in (ax.xaxis, ax.yaxis, ax.zaxis)]
+    return fig.get_default_bbox_extra_artists() + labels
+
+
 def save(fig, out_dir, name):
     for ext in ("png", "pdf"):
         final = os.path.join(out_dir, f"{name}.{ext}")
         tmp = os.path.join(out_dir, f".{name}.tmp.{ext}")
-        fig.savefig(tmp, dpi=130, bbox_inches="tight", format=ext)
+        fig.savefig(tmp, dpi=130, bbox_inches="tight", bbox_extra_artists=tight_artists(fig), format=ext)
         os.replace(tmp, final)  # whole or not at all
     plt.close(fig)
+
+
+def trajectory_3d_figure(d, onset, title):
+    """Fig. 2: the 3D trajectory (altitude = -z in NED), flight against reference, the gust onset marked."""
+    t = d["t_s"]
+    fig = plt.figure(figsize=(7, 6))
+    ax = fig.add_subplot(projection="3d")
+    ax.plot(d["x_ref_m"], d["y_ref_m"], [-z for z in d["z_ref_m"]], "k--", linewidth=1.0, label="reference")
+    ax.plot(d["x_m"], d["y_m"], [-z for z in d["z_m"]], "tab:blue", linewidth=1.2, label="flight")
+    if onset is not None:
+        k = min(range(len(t)), key=lambda i: abs(t[i] - onset))
+        ax.scatter([d["x_m"][k]], [d["y_m"][k]], [-d["z_m"][k]], color="tab:red", label="gust onset")
+    ax.set_xlabel("x (north) [m]")
+    ax.set_ylabel("y (east) [m]")
+    ax.set_zlabel("altitude -z [m]")
+    ax.set_title(f"{title}: 3D position trajectory")
+    ax.legend()
+    return fig
 
 
 def main(argv):
@@ -95,20 +121,7 @@ def main(argv):
     title = scenario.get("name", os.path.basename(os.path.normpath(out_dir)))
     t = d["t_s"]
 
-    # Fig. 2: 3D trajectory (altitude = -z in NED).
-    fig = plt.figure(figsize=(7, 6))
-    ax = fig.add_subplot(projection="3d")
-    ax.plot(d["x_ref_m"], d["y_ref_m"], [-z for z in d["z_ref_m"]], "k--", linewidth=1.0, label="reference")
-    ax.plot(d["x_m"], d["y_m"], [-z for z in d["z_m"]], "tab:blue", linewidth=1.2, label="flight")
-    if onset is not None:
-        k = min(range(len(t)), key=lambda i: abs(t[i] - onset))
-        ax.scatter([d["x_m"][k]], [d["y_m"][k]], [-d["z_m"][k]], color="tab:red", label="gust onset")
-    ax.set_xlabel("x (north) [m]")
-    ax.set_ylabel("y (east) [m]")
-    ax.set_zlabel("altitude -z [m]")
-    ax.set_title(f"{title}: 3D position trajectory")
-    ax.legend()
-    save(fig, out_dir, "fig2_trajectory_3d")
+    save(trajectory_3d_figure(d, onset, title), out_dir, "fig2_trajectory_3d")
 
     # Fig. 3: position and its error.
     fig, axes = plt.subplots(3, 2, figsize=(11, 8), sharex=True)

@@ -1,8 +1,9 @@
 #!/bin/bash
 # The fair comparison of docs/tuning.md: the MPC + backstepping and the cascaded PID tuned with the same budget, the
 # same training scenarios and the same Monte Carlo samples, then flown on held-out scenarios of the suite with
-# held-out seeds. Usage: tools/tune_fair.sh [BUDGET] [OUT]   (defaults: 150, results/tuning; about 5 minutes on two
-# cores with the default budget). Deterministic: every seed is fixed below.
+# held-out seeds. Usage: tools/tune_fair.sh [BUDGET] [OUT]   (defaults: 150, results/tuning; about 2 minutes on two
+# cores with the default budget: 1 min 56 s of wall time, 109 s of CPU, measured twice on the 2-core development
+# machine with a compile running beside it, docs/tuning.md). Deterministic: every seed is fixed below.
 set -euo pipefail
 cd "$(dirname "$0")/.."
 BUDGET=${1:-150}

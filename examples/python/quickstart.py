@@ -1,10 +1,14 @@
-"""Quickstart: the paper's scenario (Section V) flown from Python, its metrics and its position figure."""
-import argparse, pathlib
+"""Quickstart: the paper's scenario (Section V) flown from Python, its metrics and its position figure.
+
+The figure goes to --out DIR, or to a new temporary folder when --out is not given (never into the working folder,
+which may be the repository); the last line printed names it."""
+import argparse, pathlib, tempfile
 import matplotlib.pyplot as plt
 import helitrack
 
 parser = argparse.ArgumentParser(description=__doc__)
-parser.add_argument("--out", type=pathlib.Path, default=pathlib.Path("."), help="folder of the figure")
+parser.add_argument("--out", type=pathlib.Path, default=None,
+                    help="folder of the figure (default: a new temporary folder, printed)")
 parser.add_argument("--duration", type=float, default=40.0, help="flight duration [s]")
 args = parser.parse_args()
 
@@ -19,6 +23,10 @@ for ax, axis in zip(axes, "xyz"):
     ax.set_ylabel(f"{axis} [m]")
     ax.legend(loc="upper right")
 axes[-1].set_xlabel("t [s]")
+temporary = args.out is None
+if temporary:
+    args.out = pathlib.Path(tempfile.mkdtemp(prefix="helitrack_quickstart_"))  # kept: the figure is the result
 args.out.mkdir(parents=True, exist_ok=True)
 fig.savefig(args.out / "quickstart_position.png", dpi=120)
-print(f"figure: {args.out / 'quickstart_position.png'}")
+print(f"figure: {args.out / 'quickstart_position.png'}"
+      + (" (a new temporary folder; --out DIR writes elsewhere)" if temporary else ""))

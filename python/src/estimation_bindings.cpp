@@ -11,7 +11,10 @@
 
 namespace helitrack::python {
 
-void BindEstimation(py::module_& m) {
+namespace {
+
+// The sample types, counters and output of an estimator.
+void BindEstimatorSamples(py::module_& m) {
   py::enum_<EstimatorStatus>(m, "EstimatorStatus", "What an estimator's output is good for.")
       .value("ok", EstimatorStatus::kOk, "a navigation solution")
       .value("aligning", EstimatorStatus::kAligning, "not yet aligned: not a navigation solution")
@@ -89,6 +92,10 @@ void BindEstimation(py::module_& m) {
   py::enum_<HeadingAiding>(m, "HeadingAiding", "Which heading measurement the filter fuses.")
       .value("magnetometer", HeadingAiding::kMagnetometer)
       .value("gnss_yaw", HeadingAiding::kGnssYaw);
+}
+
+// The estimator interface, the error-state EKF and its settings, the perfect estimator.
+void BindEstimators(py::module_& m) {
   py::class_<ErrorStateEkfSettings> settings(
       m, "ErrorStateEkfSettings",
       "The error-state EKF's settings (docs/sensing.md); the defaults are the RTK profile's datasheet numbers. A\n"
@@ -157,6 +164,13 @@ void BindEstimation(py::module_& m) {
   py::class_<PerfectEstimator, StateEstimator>(m, "PerfectEstimator", "Passes the true state through.")
       .def(py::init<>())
       .def("set_truth", &PerfectEstimator::SetTruth, py::arg("measurement"));
+}
+
+}  // namespace
+
+void BindEstimation(py::module_& m) {
+  BindEstimatorSamples(m);
+  BindEstimators(m);
 }
 
 }  // namespace helitrack::python

@@ -79,8 +79,10 @@ RotorInputs AsRotorInputs(py::handle obj, const std::string& name) {
   return RotorInputs{v[0], v[1], v[2], v[3]};
 }
 
-void BindModel(py::module_& m) {
-  // --- Parameters ------------------------------------------------------------------------------------------------
+namespace {
+
+// The vehicle parameters and the plant options.
+void BindVehicleAndPlantOptions(py::module_& m) {
   py::class_<HelicopterParameters> params(m, "HelicopterParameters",
                                           "Vehicle parameters of Section II. Defaults: the paper's Section V values "
                                           "(Gavrilets' X-Cell 60); the actuator limits are beyond the paper.");
@@ -145,6 +147,10 @@ void BindModel(py::module_& m) {
       .def_readwrite("dynamics", &PlantOptions::dynamics, "PlantDynamicsParameters");
 
   // --- States, inputs, disturbances ------------------------------------------------------------------------------
+}
+
+// The plant inputs, state and disturbance.
+void BindPlantTypes(py::module_& m) {
   py::class_<RotorInputs> inputs(m, "RotorInputs", "Rotor inputs U = (T_M, T_T, a, b) of Section II.");
   inputs
       .def(py::init([](double t_m, double t_t, double a, double b) { return RotorInputs{t_m, t_t, a, b}; }),
@@ -220,6 +226,10 @@ void BindModel(py::module_& m) {
   DefVector(disturbance, "torque_body_nm", &Disturbance::torque_body_nm, "additional body torque, shape (3,) [N m]");
 
   // --- Plant functions -------------------------------------------------------------------------------------------
+}
+
+// The plant derivative, the rotor forces and the hover trim.
+void BindPlantFunctions(py::module_& m) {
   m.def(
       "plant_derivative",
       [](const HelicopterParameters& p, py::handle state_obj, py::handle inputs_obj,
@@ -315,6 +325,14 @@ void BindModel(py::module_& m) {
       py::arg("yaw_rad") = 0.0, py::arg("max_iterations") = 50, py::arg("tolerance") = 1e-12,
       "Solves (Vdot, omega_dot) = 0 for (T_M, T_T, a, b, phi, theta) by Newton's method on the exact equations. "
       "yaw_rad [rad] is held fixed.");
+}
+
+}  // namespace
+
+void BindModel(py::module_& m) {
+  BindVehicleAndPlantOptions(m);
+  BindPlantTypes(m);
+  BindPlantFunctions(m);
 }
 
 }  // namespace helitrack::python

@@ -275,9 +275,8 @@ int CheckedJobs(int jobs) {
   return jobs;
 }
 
-}  // namespace
-
-void BindSimulation(py::module_& m) {
+// The Scenario class and its loaders.
+void BindScenario(py::module_& m) {
   py::class_<ScenarioHandle>(
       m, "Scenario",
       "A resolved scenario (vehicle, plant, initial state, trajectory, wind, controller). Read a setting with\n"
@@ -366,6 +365,10 @@ void BindSimulation(py::module_& m) {
       },
       py::arg("text"), py::arg("base_dir"), py::arg("name"), py::arg("overrides") = py::none());
 
+}
+
+// One flight: simulate and its result.
+void BindFlight(py::module_& m) {
   py::class_<RunResult>(
       m, "SimulationResult",
       "One flight. result['x_m'] (or result.timeseries) gives the columns of timeseries.csv as NumPy arrays, one\n"
@@ -426,6 +429,20 @@ void BindSimulation(py::module_& m) {
                (r.metrics.failed ? ", failed: " + r.result.failure_reason : std::string()) + ">";
       });
 
+  m.def(
+      "simulate",
+      [](const ScenarioHandle& scenario, TrackingController* controller) { return Fly(scenario, controller); },
+      py::arg("scenario"), py::arg("controller") = nullptr,
+      "Flies the scenario's closed loop (RK4 plant, the controller at its own period, zero-order holds), as\n"
+      "`helitrack run` does, with the GIL released. controller: a TrackingController (e.g. a Python subclass)\n"
+      "instead of the scenario's; its period must be an integer multiple of plant.step_s.");
+}
+
+// The studies, each as its command does: compare, robustness, suite, tune.
+namespace {
+
+// compare and robustness.
+void BindCompareAndRobustness(py::module_& m) {
   m.def(
       "compare",
       [](const std::string& scenario_file, const std::vector<std::string>& controller_files, py::handle overrides,
@@ -498,6 +515,10 @@ void BindSimulation(py::module_& m) {
       "threads, the GIL released. Writes out_dir (empty: a new temporary folder) as the CLI does and returns\n"
       "{'summary': robustness.json, 'csv': robustness.csv, 'out_dir', 'any_failed'}.");
 
+}
+
+// suite and tune.
+void BindSuiteAndTune(py::module_& m) {
   m.def(
       "suite",
       [](const std::string& suite_dir, const std::vector<std::string>& controller_files, py::handle overrides,
@@ -574,13 +595,21 @@ void BindSimulation(py::module_& m) {
       "(tuned.yaml, history.csv, convergence.svg, tune.json) and returns {'tune': tune.json, 'out_dir',\n"
       "'best_values', 'best_objective'}. Bad input raises ConfigError naming the key.");
 
-  m.def(
-      "simulate",
-      [](const ScenarioHandle& scenario, TrackingController* controller) { return Fly(scenario, controller); },
-      py::arg("scenario"), py::arg("controller") = nullptr,
-      "Flies the scenario's closed loop (RK4 plant, the controller at its own period, zero-order holds), as\n"
-      "`helitrack run` does, with the GIL released. controller: a TrackingController (e.g. a Python subclass)\n"
-      "instead of the scenario's; its period must be an integer multiple of plant.step_s.");
+}
+
+}  // namespace
+
+void BindStudies(py::module_& m) {
+  BindCompareAndRobustness(m);
+  BindSuiteAndTune(m);
+}
+
+}  // namespace
+
+void BindSimulation(py::module_& m) {
+  BindScenario(m);
+  BindFlight(m);
+  BindStudies(m);
 }
 
 }  // namespace helitrack::python

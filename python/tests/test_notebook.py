@@ -2,6 +2,9 @@
 `python3`, in examples/python, with the environment of the run: MPLBACKEND=Agg under ctest): every cell runs and
 every cell that draws a figure embeds it as a PNG. The notebook once forced the Agg backend, which ran headless but
 left the executed notebook without a single image; ctest's own notebook test only checks that the cells run."""
+import os
+import pathlib
+
 import pytest
 
 from conftest import SOURCE_DIR
@@ -12,7 +15,11 @@ ExecutePreprocessor = pytest.importorskip("nbconvert.preprocessors").ExecutePrep
 NOTEBOOK = SOURCE_DIR / "examples" / "python" / "helitrack_tour.ipynb"
 
 
-def test_tour_notebook_embeds_every_figure_it_draws():
+def test_tour_notebook_embeds_every_figure_it_draws(monkeypatch):
+    # The kernel runs in examples/python: a relative PYTHONPATH (build/python, as conftest's command by hand gives
+    # it) is made absolute so that it still finds the module.
+    paths = [p for p in os.environ.get("PYTHONPATH", "").split(os.pathsep) if p]
+    monkeypatch.setenv("PYTHONPATH", os.pathsep.join(str(pathlib.Path(p).resolve()) for p in paths))
     notebook = nbformat.read(NOTEBOOK, as_version=4)
     ExecutePreprocessor(timeout=300, kernel_name="python3").preprocess(
         notebook, {"metadata": {"path": str(NOTEBOOK.parent)}})

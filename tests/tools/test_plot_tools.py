@@ -2,9 +2,14 @@
 """The figure tools of tools/ run on small result folders made by the helitrack program.
 
 Usage (ctest runs it): /usr/bin/python3 tests/tools/test_plot_tools.py PATH/TO/helitrack
+   or: /usr/bin/python3 -m pytest tests/tools -q   (the CLI from HELITRACK_CLI, else build/bin/helitrack)
 Each tool must write its figures (PNG and PDF) from a real result folder, and end with one line naming the problem
-and a non-zero exit status, never a Python traceback, on a folder that is missing, empty or malformed.
+and a non-zero exit status, never a Python traceback, on a folder that is missing, empty or malformed. The figures'
+layout is checked on the figure objects the tools build (imported from tools/): the 3D plot's z label inside the
+saved crop, labelled ticks on the log axes, one scatter panel per scaled factor, the estimation panels scaled to the
+steady part with the gust spike clipped.
 """
+import importlib
 import json
 import os
 import shutil
@@ -16,8 +21,10 @@ import unittest
 SOURCE_DIR = os.path.dirname(os.path.dirname(os.path.dirname(os.path.abspath(__file__))))
 TOOLS = os.path.join(SOURCE_DIR, "tools")
 PYTHON = "/usr/bin/python3"
-CLI = None  # set from argv
+# argv[1] when run as a script (ctest); under pytest, HELITRACK_CLI or the default build's.
+CLI = os.environ.get("HELITRACK_CLI", os.path.join(SOURCE_DIR, "build", "bin", "helitrack"))
 SCENARIO = os.path.join(SOURCE_DIR, "config", "paper_helix.yaml")
+SENSING_SCENARIO = os.path.join(SOURCE_DIR, "config", "paper_helix_rtk.yaml")
 CONTROLLERS = [os.path.join(SOURCE_DIR, "config", "controllers", name)
                for name in ("mpc_backstepping_paper.yaml", "cascaded_pid.yaml")]
 # 3 s flights with the gust at 1 s: every figure has a gust to mark, and little to draw.
@@ -28,6 +35,20 @@ def run(args, **kwargs):
     return subprocess.run(args, capture_output=True, text=True, timeout=300, **kwargs)
 
 
+def tool_module(name):
+    """A tool of tools/ imported, to inspect the figures it builds (it selects the Agg backend itself)."""
+    if TOOLS not in sys.path:
+        sys.path.insert(0, TOOLS)
+    return importlib.import_module(name)
+
+
+def labelled_ticks(axis):
+    """The major tick labels an axis shows: inside its view and with text (draw the figure first)."""
+    lo, hi = sorted(axis.get_view_interval())
+    return [label.get_text() for loc, label in zip(axis.get_majorticklocs(), axis.get_majorticklabels())
+            if lo <= loc <= hi and label.get_text()]
+
+
 class PlotTools(unittest.TestCase):
     @classmethod
     def setUpClass(cls):
@@ -35,10 +56,14 @@ class PlotTools(unittest.TestCase):
         cls.run_dir = os.path.join(cls.work, "run")
         cls.compare_dir = os.path.join(cls.work, "compare")
         cls.robustness_dir = os.path.join(cls.work, "robustness")
+        cls.sensing_dir = os.path.join(cls.work, "sensing")
+        # Two scaled settings, the inertia one of three elements: four factor columns for the scatter.
         for args in ([CLI, "run", SCENARIO, "--quiet", "--out", cls.run_dir] + SHORT,
                      [CLI, "compare", SCENARIO, "--controllers"] + CONTROLLERS + ["--out", cls.compare_dir] + SHORT,
-                     [CLI, "robustness", SCENARIO, "--scale", "vehicle.mass_kg=0.9:1.1", "--samples", "2",
-                      "--out", cls.robustness_dir] + SHORT):
+                     [CLI, "robustness", SCENARIO, "--scale", "vehicle.mass_kg=0.9:1.1",
+                      "--scale", "vehicle.inertia_diag_kgm2=0.8:1.2", "--samples", "3",
+                      "--out", cls.robustness_dir] + SHORT,
+                     [CLI, "run", SENSING_SCENARIO, "--quiet", "--out", cls.sensing_dir] + SHORT):
             r = run(args)
             if r.returncode != 0:
                 raise RuntimeError(f"{' '.join(args)} failed ({r.returncode}):\n{r.stdout}{r.stderr}")
@@ -80,6 +105,28 @@ class PlotTools(unittest.TestCase):
                             ["fig2_trajectory_3d", "fig3_position", "fig4_attitude", "fig5_attitude_error",
                              "fig6_inputs"])
 
+    def test_plot_run_keeps_the_z_label_of_the_3d_figure(self):
+        # matplotlib's Axes3D leaves its axis labels out of the tight bounding box: the crop of bbox_inches="tight"
+        # cut the z label off. The crop save() uses must hold the label, and the PNG must be that crop.
+        plot_run = tool_module("plot_run")
+        d = plot_run.load_timeseries(os.path.join(self.run_dir, "timeseries.csv"))
+        fig = plot_run.trajectory_3d_figure(d, 1.0, "test")
+        fig.canvas.draw()
+        renderer = fig.canvas.get_renderer()
+        crop = fig.get_tightbbox(renderer, bbox_extra_artists=plot_run.tight_artists(fig))  # inches
+        label = fig.axes[0].zaxis.label.get_window_extent(renderer).transformed(fig.dpi_scale_trans.inverted())
+        self.assertEqual(fig.axes[0].zaxis.label.get_text(), "altitude -z [m]")
+        for inside in (crop.x0 <= label.x0, label.x1 <= crop.x1, crop.y0 <= label.y0, label.y1 <= crop.y1):
+            self.assertTrue(inside, f"z label {label} outside the crop {crop}")
+        folder = os.path.join(self.work, "run_3d")
+        os.makedirs(folder, exist_ok=True)
+        plot_run.save(fig, folder, "fig2")
+        height, width = plt_image_size(os.path.join(folder, "fig2.png"))
+        pad = plot_run.plt.rcParams["savefig.pad_inches"]
+        # Within 1.5 %: text is laid out again at the saved dpi; the label's width alone is 3 % of the figure.
+        self.assertAlmostEqual(width / ((crop.width + 2 * pad) * 130), 1.0, delta=0.015)
+        self.assertAlmostEqual(height / ((crop.height + 2 * pad) * 130), 1.0, delta=0.015)
+
     def test_plot_compare_writes_the_overlays(self):
         self.expect_figures("plot_compare.py", self.copy(self.compare_dir, "compare_ok"),
                             ["compare_position_error", "compare_inputs", "compare_tilt"])
@@ -87,6 +134,86 @@ class PlotTools(unittest.TestCase):
     def test_plot_robustness_writes_the_distributions(self):
         self.expect_figures("plot_robustness.py", self.copy(self.robustness_dir, "robustness_ok"),
                             ["robustness_cdf", "robustness_scatter"])
+
+    def test_plot_robustness_labels_its_log_axes(self):
+        # LogLocator labels whole decades only: errors within one decade showed one tick label. At least three now,
+        # inside the data's range, on the study's CDF and on hand-made ranges (narrow, one decade, four decades).
+        plot_robustness = tool_module("plot_robustness")
+        _, rows, _ = plot_robustness.load(self.robustness_dir)
+        metrics = plot_robustness.drawn_metrics(rows)
+        fig = plot_robustness.cdf_figure(rows, metrics, "test")
+        fig.canvas.draw()
+        self.assertEqual(len(fig.axes), 2)
+        for ax in fig.axes:
+            labels = labelled_ticks(ax.xaxis)
+            self.assertGreaterEqual(len(labels), 3, f"{ax.get_xlabel()}: {labels}")
+            self.assertEqual(len(set(labels)), len(labels), labels)
+        plot_robustness.plt.close(fig)
+        for values in ([1.21e-3, 1.24e-3, 1.33e-3], [1.2e-3, 3.5e-3], [2e-4, 0.5, 3.0], [0.0125]):
+            fig, ax = plot_robustness.plt.subplots()
+            ax.plot(values, [1] * len(values))
+            ax.set_xscale("log")
+            plot_robustness.log_ticks(ax.xaxis, values)
+            fig.canvas.draw()
+            labels = labelled_ticks(ax.xaxis)
+            self.assertGreaterEqual(len(labels), 3, f"{values}: {labels}")
+            self.assertEqual(len(set(labels)), len(labels), labels)
+            lo, hi = ax.get_xlim()
+            self.assertTrue(lo <= min(values) and max(values) <= hi, (lo, hi))
+            plot_robustness.plt.close(fig)
+
+    def test_plot_robustness_scatters_every_scaled_factor(self):
+        # One row of panels per scaled factor (a column per metric), not the first factor only.
+        plot_robustness = tool_module("plot_robustness")
+        _, rows, factors = plot_robustness.load(self.robustness_dir)
+        self.assertEqual(factors, ["vehicle.mass_kg_factor"] + [f"vehicle.inertia_diag_kgm2[{i}]_factor"
+                                                               for i in range(3)])
+        metrics = plot_robustness.drawn_metrics(rows)
+        fig = plot_robustness.scatter_figure(rows, metrics, factors, "test")
+        fig.canvas.draw()
+        self.assertEqual(len(fig.axes), len(factors) * len(metrics))
+        grid = fig.axes[0].get_subplotspec().get_gridspec()
+        self.assertEqual((grid.nrows, grid.ncols), (len(factors), len(metrics)))
+        for ax in fig.axes:
+            self.assertEqual(len(ax.collections[0].get_offsets()), 3)  # every sample of the controller
+            self.assertGreaterEqual(len(labelled_ticks(ax.yaxis)), 3, ax.get_ylabel())
+        for r, factor in enumerate(factors):
+            row = fig.axes[r * len(metrics):(r + 1) * len(metrics)]
+            self.assertEqual([ax.get_xlabel() for ax in row], [factor] * len(metrics))
+            for ax in row:  # the points are that factor's draws
+                self.assertEqual(sorted(ax.collections[0].get_offsets()[:, 0]),
+                                 sorted(float(row_[factor]) for rs in rows.values() for row_ in rs))
+        plot_robustness.plt.close(fig)
+
+    def test_plot_estimation_writes_its_figures(self):
+        self.expect_figures("plot_estimation.py", self.copy(self.sensing_dir, "sensing_ok"),
+                            ["estimation_error", "estimation_innovations"])
+
+    def test_plot_estimation_scales_to_the_steady_part_and_marks_the_clipped_spike(self):
+        # The gust at 1 s makes the horizontal sigma jump ten- to a hundredfold for 0.1 s; scaled to that peak, as
+        # before, the steady error was a flat line. The x, y, vx, vy panels clip it: the limit below the peak, the
+        # peak after the onset, at least 90 % of every curve's samples inside, orange marks at the edge and the
+        # peak written in the right-hand title. The z panel, without a spike, keeps matplotlib's own limits.
+        plot_estimation = tool_module("plot_estimation")
+        fig = plot_estimation.error_figure(plot_estimation.load(os.path.join(self.sensing_dir, "timeseries.csv")))
+        panels = {ax.get_title(loc="left"): ax for ax in fig.axes}
+        for name in ("x position [m]", "y position [m]", "vx velocity [m/s]", "vy velocity [m/s]"):
+            ax = panels[name]
+            note = ax.get_title(loc="right")
+            self.assertTrue(note.startswith("clipped: peak "), f"{name}: {note!r}")
+            self.assertGreaterEqual(float(note.split(" at ")[1].rstrip(" s")), 1.0, note)
+            lo, hi = ax.get_ylim()
+            curves = [line.get_ydata() for line in ax.get_lines() if line.get_linestyle() != "None"]
+            peak = max(abs(v) for curve in curves for v in curve)
+            self.assertLess(hi, peak / 3, name)
+            self.assertEqual(lo, -hi)
+            for curve in curves:
+                inside = sum(1 for v in curve if lo <= v <= hi) / len(curve)
+                self.assertGreaterEqual(inside, 0.9, name)
+            marks = [line for line in ax.get_lines() if line.get_marker() in ("^", "v")]
+            self.assertTrue(marks and all(len(line.get_xdata()) for line in marks), name)
+        self.assertEqual(panels["z position [m]"].get_title(loc="right"), "")
+        plot_estimation.plt.close(fig)
 
     def test_plot_robustness_draws_a_study_without_a_gust(self):
         # No gust: no peak after it, so one panel (the rms) instead of a log axis with nothing on it.
@@ -190,6 +317,12 @@ class PlotTools(unittest.TestCase):
         self.assertNotEqual(missing.returncode, 0)
         self.assertIn("cannot read", missing.stderr + missing.stdout)
         self.assertNotIn("Traceback", missing.stderr)
+
+
+def plt_image_size(path):
+    """(height, width) in pixels of a PNG."""
+    import matplotlib.image
+    return matplotlib.image.imread(path).shape[:2]
 
 
 if __name__ == "__main__":

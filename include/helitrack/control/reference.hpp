@@ -32,6 +32,11 @@ struct HelixSettings {
   double yaw_rad = 0.0;
 };
 
+/// A horizontal circle of radius r about `center_ned_m`, at angle w t + phase from north toward east: position,
+/// velocity, acceleration and jerk (yaw left to the caller). The helix and the orbit are made of it.
+ReferenceSample HorizontalCircle(const Vec3& center_ned_m, double radius_m, double angular_rate_radps,
+                                 double phase_rad, double time_s) noexcept;
+
 class HelixTrajectory final : public Trajectory {
  public:
   explicit HelixTrajectory(const HelixSettings& settings) : settings_(settings) {}

@@ -19,17 +19,10 @@ OrbitTrajectory::OrbitTrajectory(const OrbitSettings& settings) : settings_(sett
 
 ReferenceSample OrbitTrajectory::Sample(double t) const noexcept {
   const OrbitSettings& s = settings_;
-  const double r = s.radius_m, w = s.angular_rate_radps;
-  const double theta = w * t + s.phase_rad;
-  const double c = std::cos(theta), sn = std::sin(theta);
-  ReferenceSample ref;
-  ref.position_ned_m = s.center_ned_m + Vec3(r * c, r * sn, 0.0);
-  ref.velocity_ned_mps = Vec3(-r * w * sn, r * w * c, 0.0);
-  ref.acceleration_ned_mps2 = Vec3(-r * w * w * c, -r * w * w * sn, 0.0);
-  ref.jerk_ned_mps3 = Vec3(r * w * w * w * sn, -r * w * w * w * c, 0.0);
+  ReferenceSample ref = HorizontalCircle(s.center_ned_m, s.radius_m, s.angular_rate_radps, s.phase_rad, t);
   // The centre seen from the vehicle is at -r (cos theta, sin theta): heading theta + pi, kept unwrapped.
-  ref.yaw_rad = theta + kPi;
-  ref.yaw_rate_radps = w;
+  ref.yaw_rad = s.angular_rate_radps * t + s.phase_rad + kPi;
+  ref.yaw_rate_radps = s.angular_rate_radps;
   return ref;
 }
 
