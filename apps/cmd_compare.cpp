@@ -19,11 +19,12 @@ namespace helitrack::app {
 int RunCompare(const CompareCliOptions& o) {
   {  // Before flying: the work limits and the output folder (io::CheckOutputDirectory). Every controller's
      // reference limits are checked by the study before anything is flown.
+    const study::CompareSettings settings{o.scenario_file, o.controller_files, o.overrides, o.allow_infeasible};
+    if (!o.allow_large_work) study::CheckCompareWork(settings, io::kAllowLargeWorkFlag);
     std::vector<std::string> inputs;
     std::string name;
     for (const std::string& file : o.controller_files) {
       const io::Scenario s = io::LoadScenario(o.scenario_file, {o.overrides, file});
-      if (!o.allow_large_work) io::CheckWorkLimits(s);
       inputs.insert(inputs.end(), s.input_files.begin(), s.input_files.end());
       name = s.name;
     }

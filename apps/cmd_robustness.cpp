@@ -62,16 +62,11 @@ void PrintReport(const RobustnessCliOptions& o, const study::RobustnessPlan& pla
 // Before anything is drawn or flown: the work limits (--samples 1e9 must not exhaust memory drawing samples) and the
 // output folder (io::CheckOutputDirectory: not an input, a user's folder, '.', home ...).
 void CheckBeforeFlying(const RobustnessCliOptions& o, const std::string& out_dir) {
+  if (!o.allow_large_work) study::CheckRobustnessWork(o.study, io::kAllowLargeWorkFlag);
   const io::Scenario nominal = io::LoadScenario(o.study.scenario_file, {o.study.overrides, ""});
-  const std::size_t controllers = std::max<std::size_t>(1, o.study.controller_files.size());
-  if (!o.allow_large_work) {
-    io::CheckStudyLimits(nominal, static_cast<double>(o.study.samples) * static_cast<double>(controllers),
-                         fmt::format("--samples {} x {} controller(s)", o.study.samples, controllers));
-  }
   std::vector<std::string> inputs = nominal.input_files;
   for (const std::string& file : o.study.controller_files) {
     const io::Scenario s = io::LoadScenario(o.study.scenario_file, {o.study.overrides, file});
-    if (!o.allow_large_work) io::CheckWorkLimits(s);
     inputs.insert(inputs.end(), s.input_files.begin(), s.input_files.end());
   }
   if (!o.resume_dir.empty()) return;  // resuming: the study folder's own checks (not a study folder, other settings)

@@ -37,6 +37,19 @@ extern "C" void OnStopSignal(int signal) { g_stop_signal = signal; }
 }  // namespace
 
 int RunTune(const TuneCliOptions& o) {
+  // Ctrl-C and SIGTERM are caught from the start: at any moment they end the tuning with exit 130 and a folder that
+  // says what it holds (none yet, before the folder is made; an interrupted tuning with no evaluation yet; or the
+  // best so far).
+  g_stop_signal = 0;
+  const auto previous_int = std::signal(SIGINT, OnStopSignal);
+  const auto previous_term = std::signal(SIGTERM, OnStopSignal);
+  struct RestoreSignals {
+    decltype(previous_int) int_handler, term_handler;
+    ~RestoreSignals() {
+      std::signal(SIGINT, int_handler);
+      std::signal(SIGTERM, term_handler);
+    }
+  } restore{previous_int, previous_term};
   tune::TuneSettings s = o.study;
   for (const std::string& w : o.weights) tune::SetWeight(w, &s.weights);
 #ifdef HELITRACK_HAVE_MPI
@@ -66,14 +79,7 @@ int RunTune(const TuneCliOptions& o) {
 #else
   const tune::BatchExecutor executor;
 #endif
-  if (!o.allow_large_work) {
-    for (const auto& t : plan.scenarios) {
-      const io::Scenario sc = io::LoadScenario(t.file, {s.overrides, s.controller_file});
-      io::CheckWorkLimits(sc);
-      io::CheckStudyLimits(sc, static_cast<double>(plan.samples_per_scenario) * (s.budget + 1) * plan.scenarios.size(),
-                           "--budget x --samples x scenarios");
-    }
-  }
+  if (!o.allow_large_work) tune::CheckTuneWork(plan, io::kAllowLargeWorkFlag);
   std::string command = "helitrack tune --controller " + o.study.controller_file;
   for (const std::string& k : o.study.search) command += " --search " + k;
   command += " --scenarios";
@@ -84,6 +90,10 @@ int RunTune(const TuneCliOptions& o) {
   for (const std::string& w : o.weights) command += " --weight " + w;
   for (const std::string& v : o.study.overrides) command += " --set " + v;
 
+  if (g_stop_signal != 0) {
+    fmt::print(stderr, "helitrack: tune interrupted before flying; nothing written\n");
+    return 130;
+  }
   tune::TuneRunOptions options;
   options.runner.jobs = jobs;
   options.runner.progress = MakeProgressLine(o.quiet);  // the reference's flights
@@ -100,20 +110,14 @@ int RunTune(const TuneCliOptions& o) {
       fmt::print(stderr, "\revaluation {}/{} ({}): objective {:.4f}, best {:.4f}   ", row.evaluation, s.budget,
                  tune::StageName(row.stage), row.score.objective, row.best_so_far);
   };
-  g_stop_signal = 0;
-  const auto previous_int = std::signal(SIGINT, OnStopSignal);
-  const auto previous_term = std::signal(SIGTERM, OnStopSignal);
-  struct RestoreSignals {
-    decltype(previous_int) int_handler, term_handler;
-    ~RestoreSignals() {
-      std::signal(SIGINT, int_handler);
-      std::signal(SIGTERM, term_handler);
-    }
-  } restore{previous_int, previous_term};
   const tune::TuneRun run = tune::RunTuneStudy(plan, options);
   if (show_progress) fmt::print(stderr, "\n");
   const tune::TuneResult& result = run.result;
   const fs::path& dir = run.out_dir;
+  if (result.history.empty()) {  // interrupted before the first evaluation finished
+    fmt::print(stderr, "helitrack: tune interrupted before its first evaluation; {}/tune.json says so\n", dir.string());
+    return 130;
+  }
   if (!o.quiet) {
     fmt::print("tune: {} evaluations{}, objective {:.4f} (base controller {:.4f})\n", result.history.size(),
                result.optimiser.stopped ? " (interrupted)" : "", result.best_score.objective,

@@ -16,6 +16,7 @@
 #include "helitrack/io/results_io.hpp"
 #include "helitrack/io/scenario_flight.hpp"
 #include "helitrack/io/scenario_io.hpp"
+#include "helitrack/io/work_limits.hpp"
 #include "helitrack/math/validation.hpp"
 #include "helitrack/sim/metrics.hpp"
 #include "helitrack/sim/simulation.hpp"
@@ -431,11 +432,15 @@ void BindFlight(py::module_& m) {
 
   m.def(
       "simulate",
-      [](const ScenarioHandle& scenario, TrackingController* controller) { return Fly(scenario, controller); },
-      py::arg("scenario"), py::arg("controller") = nullptr,
+      [](const ScenarioHandle& scenario, TrackingController* controller, bool allow_large_work) {
+        if (!allow_large_work) io::CheckWorkLimits(scenario.scenario(), io::kAllowLargeWorkArgument);
+        return Fly(scenario, controller);
+      },
+      py::arg("scenario"), py::arg("controller") = nullptr, py::arg("allow_large_work") = false,
       "Flies the scenario's closed loop (RK4 plant, the controller at its own period, zero-order holds), as\n"
       "`helitrack run` does, with the GIL released. controller: a TrackingController (e.g. a Python subclass)\n"
-      "instead of the scenario's; its period must be an integer multiple of plant.step_s.");
+      "instead of the scenario's; its period must be an integer multiple of plant.step_s. Beyond the CLI's work\n"
+      "limits (README; duration_s / plant.step_s <= 5e7 ...) it raises ConfigError unless allow_large_work.");
 }
 
 // The studies, each as its command does: compare, robustness, suite, tune.
@@ -446,13 +451,14 @@ void BindCompareAndRobustness(py::module_& m) {
   m.def(
       "compare",
       [](const std::string& scenario_file, const std::vector<std::string>& controller_files, py::handle overrides,
-         const std::string& out_dir, int jobs) {
+         const std::string& out_dir, int jobs, bool allow_large_work) {
         CheckedJobs(jobs);
-        const std::string folder = StudyFolder(out_dir, "compare");
         study::CompareSettings settings;
         settings.scenario_file = scenario_file;
         settings.controller_files = controller_files;
         settings.overrides = OverridesFrom(overrides);
+        if (!allow_large_work) study::CheckCompareWork(settings, io::kAllowLargeWorkArgument);
+        const std::string folder = StudyFolder(out_dir, "compare");
         study::RunnerOptions runner;
         runner.jobs = CheckedJobs(jobs);
         study::CompareReport report;
@@ -473,7 +479,7 @@ void BindCompareAndRobustness(py::module_& m) {
         return out;
       },
       py::arg("scenario_file"), py::arg("controller_files"), py::arg("overrides") = py::none(),
-      py::arg("out_dir") = "", py::arg("jobs") = 0,
+      py::arg("out_dir") = "", py::arg("jobs") = 0, py::arg("allow_large_work") = false,
       "`helitrack compare`: the scenario flown by each controller file (each replaces the scenario's controller\n"
       "section), on `jobs` threads (0: every core), the GIL released. Writes out_dir (empty: a new temporary folder)\n"
       "as the CLI does and returns {'comparison': comparison.json, 'metrics': {controller: summary.json metrics},\n"
@@ -482,7 +488,8 @@ void BindCompareAndRobustness(py::module_& m) {
       "robustness",
       [](const std::string& scenario_file, const std::vector<std::string>& scales, int samples,
          unsigned long long seed, const std::vector<std::string>& controller_files, py::handle overrides,
-         const std::string& out_dir, int jobs, bool timeseries) {
+         const std::string& out_dir, int jobs, bool timeseries, bool allow_large_work) {
+        if (samples < 1) throw io::ConfigError("samples must be >= 1, got " + std::to_string(samples));
         study::RobustnessSettings settings;
         settings.scenario_file = scenario_file;
         settings.scales = scales;
@@ -491,6 +498,7 @@ void BindCompareAndRobustness(py::module_& m) {
         settings.controller_files = controller_files;
         settings.overrides = OverridesFrom(overrides);
         settings.timeseries = timeseries;
+        if (!allow_large_work) study::CheckRobustnessWork(settings, io::kAllowLargeWorkArgument);
         study::RobustnessRunOptions options;
         options.runner.jobs = CheckedJobs(jobs);
         options.out_dir = StudyFolder(out_dir, "robustness");
@@ -509,7 +517,7 @@ void BindCompareAndRobustness(py::module_& m) {
       },
       py::arg("scenario_file"), py::arg("scales"), py::arg("samples") = 20, py::arg("seed") = 1,
       py::arg("controller_files") = std::vector<std::string>{}, py::arg("overrides") = py::none(),
-      py::arg("out_dir") = "", py::arg("jobs") = 0, py::arg("timeseries") = false,
+      py::arg("out_dir") = "", py::arg("jobs") = 0, py::arg("timeseries") = false, py::arg("allow_large_work") = false,
       "`helitrack robustness`: seeded Monte Carlo of model error (docs/robustness.md). scales: [\"KEY=LOW:HIGH\"],\n"
       "factors drawn per sample; every controller on the same samples, designed for the nominal vehicle; `jobs`\n"
       "threads, the GIL released. Writes out_dir (empty: a new temporary folder) as the CLI does and returns\n"
@@ -522,13 +530,14 @@ void BindSuiteAndTune(py::module_& m) {
   m.def(
       "suite",
       [](const std::string& suite_dir, const std::vector<std::string>& controller_files, py::handle overrides,
-         const std::string& out_dir, int jobs, bool allow_infeasible, bool timeseries) {
+         const std::string& out_dir, int jobs, bool allow_infeasible, bool timeseries, bool allow_large_work) {
         study::SuiteSettings settings;
         settings.suite_dir = suite_dir;
         settings.controller_files = controller_files;
         settings.overrides = OverridesFrom(overrides);
         settings.allow_infeasible = allow_infeasible;
         settings.timeseries = timeseries;
+        settings.check_work_limits = !allow_large_work;
         study::SuiteRunOptions options;
         options.runner.jobs = CheckedJobs(jobs);
         options.out_dir = StudyFolder(out_dir, "suite");
@@ -547,6 +556,7 @@ void BindSuiteAndTune(py::module_& m) {
       },
       py::arg("suite_dir"), py::arg("controller_files"), py::arg("overrides") = py::none(), py::arg("out_dir") = "",
       py::arg("jobs") = 0, py::arg("allow_infeasible") = false, py::arg("timeseries") = false,
+      py::arg("allow_large_work") = false,
       "`helitrack suite` (docs/suite.md): every scenario file of suite_dir flown with every controller file, on\n"
       "`jobs` threads with the GIL released. Writes out_dir (empty: a new temporary folder) as the CLI does and\n"
       "returns {'suite': suite.json, 'markdown': suite.md, 'out_dir', 'any_failed'}.");
@@ -556,7 +566,8 @@ void BindSuiteAndTune(py::module_& m) {
       [](const std::string& controller_file, const std::vector<std::string>& search,
          const std::vector<std::string>& scenario_files, const std::string& reference_file,
          const std::vector<std::string>& scales, int samples, int budget, unsigned long long seed,
-         const std::vector<std::string>& weights, py::handle overrides, const std::string& out_dir, int jobs) {
+         const std::vector<std::string>& weights, py::handle overrides, const std::string& out_dir, int jobs,
+         bool allow_large_work) {
         tune::TuneSettings settings;
         settings.controller_file = controller_file;
         settings.reference_file = reference_file;
@@ -570,12 +581,13 @@ void BindSuiteAndTune(py::module_& m) {
         for (const std::string& w : weights) tune::SetWeight(w, &settings.weights);
         tune::TuneRunOptions options;
         options.runner.jobs = CheckedJobs(jobs);
-        options.out_dir = StudyFolder(out_dir, "tune");
         options.command = "helitrack.tune (Python)";
         tune::TuneRun run;
         {
           py::gil_scoped_release release;
           const tune::TunePlan plan = tune::TunePlan::Prepare(settings, study::ResolveJobs(jobs));
+          if (!allow_large_work) tune::CheckTuneWork(plan, io::kAllowLargeWorkArgument);
+          options.out_dir = StudyFolder(out_dir, "tune");
           run = tune::RunTuneStudy(plan, options);
         }
         py::dict out;
@@ -588,7 +600,7 @@ void BindSuiteAndTune(py::module_& m) {
       py::arg("controller_file"), py::arg("search"), py::arg("scenario_files"), py::arg("reference_file") = "",
       py::arg("scales") = std::vector<std::string>{}, py::arg("samples") = 0, py::arg("budget") = 100,
       py::arg("seed") = 1, py::arg("weights") = std::vector<std::string>{}, py::arg("overrides") = py::none(),
-      py::arg("out_dir") = "", py::arg("jobs") = 0,
+      py::arg("out_dir") = "", py::arg("jobs") = 0, py::arg("allow_large_work") = false,
       "`helitrack tune` (docs/tuning.md): searches the controller file's settings (search: [\"KEY=LOW:HIGH[:log]\"])\n"
       "with NLopt (CRS2-LM, then BOBYQA) for the lowest robust objective over the training scenarios and samples;\n"
       "`jobs` threads, the GIL released. Writes out_dir (empty: a new temporary folder) as the CLI does\n"

@@ -95,3 +95,30 @@ def test_a_study_without_an_output_folder_writes_a_new_temporary_one_not_the_wor
 def test_a_negative_number_of_jobs_is_refused(tmp_path):
     with pytest.raises(ValueError, match="jobs must be 0"):
         helitrack.compare(str(PAPER), CONTROLLERS[:1], {"duration_s": 1.0}, out_dir=str(tmp_path / "c"), jobs=-1)
+
+
+# The CLI's work limits hold from Python too (README, "Work limits"): refused at once, naming the key and the
+# argument that lifts them; nothing written.
+@pytest.mark.parametrize("overrides,key", [({"duration_s": 1e9}, "duration_s"),
+                                           ({"plant.step_s": 1e-9, "controller.inner.sample_time_s": 0.005},
+                                            "plant.step_s")])
+def test_simulate_refuses_work_beyond_the_limits(overrides, key):
+    scenario = helitrack.load_scenario(str(PAPER), overrides)
+    with pytest.raises(helitrack.ConfigError, match=key) as error:
+        helitrack.simulate(scenario)
+    assert "allow_large_work=True" in str(error.value)
+
+
+def test_the_studies_refuse_work_beyond_the_limits(tmp_path):
+    huge = {"duration_s": 1e9}
+    with pytest.raises(helitrack.ConfigError, match="duration_s"):
+        helitrack.compare(str(PAPER), CONTROLLERS[:1], huge, out_dir=str(tmp_path / "c"))
+    with pytest.raises(helitrack.ConfigError, match="samples 1000000000"):
+        helitrack.robustness(str(PAPER), scales=["vehicle.mass_kg=0.9:1.1"], samples=10**9,
+                             out_dir=str(tmp_path / "r"))
+    with pytest.raises(helitrack.ConfigError, match="samples must be >= 1"):
+        helitrack.robustness(str(PAPER), scales=["vehicle.mass_kg=0.9:1.1"], samples=0, out_dir=str(tmp_path / "r"))
+    with pytest.raises(helitrack.ConfigError, match="duration_s"):
+        helitrack.tune(CONTROLLERS[1], ["position_p[0]=0.5:2"], [str(PAPER)], budget=4, overrides=huge,
+                       out_dir=str(tmp_path / "t"))
+    assert list(tmp_path.iterdir()) == []

@@ -14,6 +14,37 @@
 namespace helitrack::io {
 namespace {
 
+// Well-formed UTF-8 (RFC 3629: no overlong forms, no surrogates, at most U+10FFFF).
+bool IsUtf8(const std::string& text) {
+  const auto* p = reinterpret_cast<const unsigned char*>(text.data());
+  const auto* end = p + text.size();
+  while (p < end) {
+    const unsigned c = *p;
+    int more = 0;
+    unsigned min = 0, code = 0;
+    if (c < 0x80) {
+      ++p;
+      continue;
+    } else if ((c & 0xE0) == 0xC0) {
+      more = 1, min = 0x80, code = c & 0x1F;
+    } else if ((c & 0xF0) == 0xE0) {
+      more = 2, min = 0x800, code = c & 0x0F;
+    } else if ((c & 0xF8) == 0xF0) {
+      more = 3, min = 0x10000, code = c & 0x07;
+    } else {
+      return false;
+    }
+    if (end - p <= more) return false;
+    for (int i = 1; i <= more; ++i) {
+      if ((p[i] & 0xC0) != 0x80) return false;
+      code = (code << 6) | (p[i] & 0x3F);
+    }
+    if (code < min || code > 0x10FFFF || (code >= 0xD800 && code <= 0xDFFF)) return false;
+    p += more + 1;
+  }
+  return true;
+}
+
 // A mapping key as text. Files are checked for non-text keys when loaded; nodes built in code could still hold one.
 std::string KeyText(const YAML::Node& key, const std::string& where) {
   if (!key.IsScalar())
@@ -52,6 +83,12 @@ class StrictStructureHandler : public YAML::EventHandler {
     Leaf(mark, nullptr);
   }
   void OnScalar(const YAML::Mark& mark, const std::string&, YAML::anchor_t, const std::string& value) override {
+    // Text that is not UTF-8 cannot be named in a message or written to JSON: bad input, refused where it stands.
+    if (!IsUtf8(value)) {
+      const std::string path = AtKey() ? PathTo("") : PathTo(stack_.empty() ? "" : stack_.back().key);
+      throw ConfigError(Where(mark) + ": " + (AtKey() ? "a key" : "the value") +
+                        (path.empty() ? std::string() : " of '" + path + "'") + " is not UTF-8 text");
+    }
     Leaf(mark, &value);
   }
   void OnSequenceStart(const YAML::Mark& mark, const std::string&, YAML::anchor_t, YAML::EmitterStyle::value) override {
@@ -83,8 +120,15 @@ class StrictStructureHandler : public YAML::EventHandler {
     std::string path;
     for (const Frame& f : stack_) {
       if (&f == &stack_.back()) break;
-      if (f.is_map) path += (path.empty() ? "" : ".") + f.key;
-      else path += "[" + std::to_string(f.index) + "]";
+      // Appended piece by piece: GCC 12 warns falsely (-Wrestrict) on a literal + a temporary string here.
+      if (f.is_map) {
+        if (!path.empty()) path += '.';
+        path += f.key;
+      } else {
+        path += '[';
+        path += std::to_string(f.index);
+        path += ']';
+      }
     }
     if (last.empty() || path.empty()) return path + last;
     return path + "." + last;
@@ -173,6 +217,8 @@ std::pair<std::string, std::string> SplitOverride(const std::string& assignment)
 }
 
 void ApplyOverride(YAML::Node root, const std::string& dotted_path, const std::string& value) {
+  if (!IsUtf8(dotted_path)) throw ConfigError("--set: a key that is not UTF-8 text");
+  if (!IsUtf8(value)) throw ConfigError("--set " + dotted_path + ": the value is not UTF-8 text");
   std::vector<std::string> parts;
   std::stringstream in(dotted_path);
   for (std::string part; std::getline(in, part, '.');) {

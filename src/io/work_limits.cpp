@@ -11,7 +11,7 @@
 namespace helitrack::io {
 namespace {
 
-std::string Beyond() { return fmt::format(" (give {} to run it anyway)", kAllowLargeWorkFlag); }
+std::string Beyond(const std::string& lift) { return fmt::format(" (give {} to run it anyway)", lift); }
 
 std::string PeriodKey(const ControllerConfig& c) { return "controller." + c.SamplePeriodKey(); }
 
@@ -37,18 +37,18 @@ WorkEstimate EstimateWork(const Scenario& s) {
   return e;
 }
 
-void CheckWorkLimits(const Scenario& s) {
+void CheckWorkLimits(const Scenario& s, const std::string& lift) {
   const WorkEstimate e = EstimateWork(s);
   const double duration = s.simulation.duration_s;
   if (e.plant_steps > kMaxPlantSteps)
     throw ConfigError(fmt::format("duration_s = {:g} s at plant.step_s = {:g} s is {:.3g} plant steps, beyond the "
                                   "limit of {:.3g}{}",
-                                  duration, s.simulation.plant_step_s, e.plant_steps, kMaxPlantSteps, Beyond()));
+                                  duration, s.simulation.plant_step_s, e.plant_steps, kMaxPlantSteps, Beyond(lift)));
   if (e.controller_samples > kMaxControllerSamples)
     throw ConfigError(fmt::format("duration_s = {:g} s at {} = {:g} s is {:.3g} controller samples, beyond the limit "
                                   "of {:.3g}{}",
                                   duration, PeriodKey(s.controller), s.controller.SamplePeriod(), e.controller_samples,
-                                  kMaxControllerSamples, Beyond()));
+                                  kMaxControllerSamples, Beyond(lift)));
   const OuterLoopMpcSettings* mpc = Mpc(s.controller);
   if (mpc == nullptr) return;
   const OuterLoopMpcSettings& o = *mpc;
@@ -59,27 +59,27 @@ void CheckWorkLimits(const Scenario& s) {
   for (const auto& [key, value] : horizons) {
     if (value > kMaxMpcHorizon)
       throw ConfigError(fmt::format("controller.outer.{} = {} is beyond the limit of {} steps{}", key, value,
-                                    kMaxMpcHorizon, Beyond()));
+                                    kMaxMpcHorizon, Beyond(lift)));
   }
   if (o.qp_max_iterations > kMaxQpIterations)
     throw ConfigError(fmt::format("controller.outer.qp_max_iterations = {} is beyond the limit of {}{}",
-                                  o.qp_max_iterations, kMaxQpIterations, Beyond()));
+                                  o.qp_max_iterations, kMaxQpIterations, Beyond(lift)));
   if (o.qp_max_disk_passes > kMaxQpDiskPasses)
     throw ConfigError(fmt::format("controller.outer.qp_max_disk_passes = {} is beyond the limit of {}{}",
-                                  o.qp_max_disk_passes, kMaxQpDiskPasses, Beyond()));
+                                  o.qp_max_disk_passes, kMaxQpDiskPasses, Beyond(lift)));
 }
 
-void CheckStudyLimits(const Scenario& s, double flights, const std::string& flights_key) {
-  CheckWorkLimits(s);
+void CheckStudyLimits(const Scenario& s, double flights, const std::string& flights_key, const std::string& lift) {
+  CheckWorkLimits(s, lift);
   if (flights > kMaxStudyFlights)
     throw ConfigError(fmt::format("{} makes {:.3g} flights, beyond the limit of {:.3g}{}", flights_key, flights,
-                                  kMaxStudyFlights, Beyond()));
+                                  kMaxStudyFlights, Beyond(lift)));
   const double steps = flights * EstimateWork(s).plant_steps;
   if (steps > kMaxStudyPlantSteps)
     throw ConfigError(fmt::format("{} makes {:.3g} flights of {:.3g} plant steps each (duration_s / plant.step_s), "
                                   "{:.3g} in all, beyond the limit of {:.3g}{}",
                                   flights_key, flights, EstimateWork(s).plant_steps, steps, kMaxStudyPlantSteps,
-                                  Beyond()));
+                                  Beyond(lift)));
 }
 
 }  // namespace helitrack::io

@@ -9,6 +9,7 @@
 #include "helitrack/io/config_reader.hpp"
 #include "helitrack/io/results_io.hpp"
 #include "helitrack/io/scenario_io.hpp"
+#include "helitrack/io/work_limits.hpp"
 #include "helitrack/study/feasibility.hpp"
 
 namespace helitrack::study {
@@ -36,6 +37,11 @@ std::string MarkdownTable(const std::string& scenario, const nlohmann::json& ent
 }
 
 }  // namespace
+
+void CheckCompareWork(const CompareSettings& settings, const std::string& lift) {
+  for (const std::string& file : settings.controller_files)
+    io::CheckWorkLimits(io::LoadScenario(settings.scenario_file, {settings.overrides, file}), lift);
+}
 
 CompareReport RunCompareStudy(const CompareSettings& o, const RunnerOptions& runner_options,
                               const fs::path& out_dir) {

@@ -16,6 +16,7 @@
 
 #include "helitrack/io/config_reader.hpp"
 #include "helitrack/io/range_option.hpp"
+#include "helitrack/io/work_limits.hpp"
 #include "helitrack/io/results_io.hpp"
 #include "helitrack/study/journal.hpp"
 
@@ -143,6 +144,15 @@ PlantStepChoice ChoosePlantStep(const RobustnessSettings& o, const std::vector<S
 }
 
 }  // namespace
+
+void CheckRobustnessWork(const RobustnessSettings& settings, const std::string& lift) {
+  const io::Scenario nominal = io::LoadScenario(settings.scenario_file, {settings.overrides, ""});
+  const std::size_t controllers = std::max<std::size_t>(1, settings.controller_files.size());
+  io::CheckStudyLimits(nominal, static_cast<double>(settings.samples) * static_cast<double>(controllers),
+                       fmt::format("samples {} x {} controller(s)", settings.samples, controllers), lift);
+  for (const std::string& file : settings.controller_files)
+    io::CheckWorkLimits(io::LoadScenario(settings.scenario_file, {settings.overrides, file}), lift);
+}
 
 RobustnessPlan RobustnessPlan::Prepare(const RobustnessSettings& o, int jobs) {
   if (o.samples < 1) throw io::ConfigError("--samples must be >= 1, got " + std::to_string(o.samples));

@@ -16,6 +16,7 @@
 #include "helitrack/io/config_reader.hpp"
 #include "helitrack/io/range_option.hpp"
 #include "helitrack/io/scenario_io.hpp"
+#include "helitrack/io/work_limits.hpp"
 #include "helitrack/math/statistics.hpp"
 
 #include "tune_internal.hpp"
@@ -38,6 +39,15 @@ const nlohmann::json* Find(const nlohmann::json& root, const std::string& key) {
 }
 
 }  // namespace
+
+void CheckTuneWork(const TunePlan& plan, const std::string& lift) {
+  const TuneSettings& s = plan.settings;
+  for (const auto& t : plan.scenarios) {
+    const io::Scenario sc = io::LoadScenario(t.file, {s.overrides, s.controller_file});
+    io::CheckStudyLimits(sc, static_cast<double>(plan.samples_per_scenario) * (s.budget + 1) * plan.scenarios.size(),
+                         "budget x samples x scenarios", lift);
+  }
+}
 
 TunePlan TunePlan::Prepare(const TuneSettings& s, int jobs) {
   if (s.controller_file.empty()) throw io::ConfigError("--controller: give the base controller file");

@@ -97,6 +97,16 @@ TuneRun RunTuneStudy(const TunePlan& plan, const TuneRunOptions& options) {
     throw;
   }
   const TuneResult& result = run.result;
+  if (result.history.empty()) {
+    // Stopped before the first evaluation finished (an interrupt during the reference's flights): nothing tuned,
+    // no tuned.yaml; tune.json says so.
+    doc["status"] = "interrupted";
+    doc["evaluations"] = 0;
+    doc["best"] = nullptr;
+    io::WriteFileAtomically(dir / "tune.json", doc.dump(2) + "\n");
+    io::WriteResultMarker(dir, {"tune", "complete", ""});
+    return run;
+  }
   write_best(result);  // the final figure
   doc["status"] = result.optimiser.stopped ? "interrupted" : "finished";
   RecordOutcome(result, &doc);

@@ -55,6 +55,11 @@ const BadInputCase kBadInputs[] = {
     {"alias_as_key", "duration_s: &d 10\n*d : 3\n", "", "'FILE' line 2: a key must be a plain name, got an alias"},
     {"empty_key", ": 3\n", "", "'FILE' line 1: a key must be a plain name, got an empty key"},
     {"second_document", "duration_s: 10\n---\nduration_s: 20\n", "", "'FILE' line 2: a second YAML document"},
+    {"not_utf8_value", "name: pa\xffper\n", "", "'FILE' line 1: the value of 'name' is not UTF-8 text"},
+    {"not_utf8_nested_value", "trajectory:\n  type: \xc3\x28\n", "",
+     "'FILE' line 2: the value of 'trajectory.type' is not UTF-8 text"},
+    {"not_utf8_key", "na\xedme: x\n", "", "'FILE' line 1: a key is not UTF-8 text"},
+    {"not_utf8_set_value", "", "--set 'name=pa\xffper'", "error: --set name: the value is not UTF-8 text"},
     {"list_for_number", "duration_s: [1, 2]\n", "", "duration_s must be a number, got a list"},
     {"map_for_number", "duration_s: {a: 1}\n", "", "duration_s must be a number, got a map"},
     {"number_for_list", "initial_state: {position_ned_m: 5}\n", "",
@@ -77,7 +82,7 @@ const BadInputCase kBadInputs[] = {
      "controller.outer.horizontal.cost_horizon = 500 is beyond the limit of 200 steps (give --allow-large-work"},
     {"too_many_samples", "", "--set duration_s=20000 --set plant.step_s=0.005",
      "duration_s = 20000 s at controller.inner.sample_time_s = 0.005 s is 4e+06 controller samples"},
-    {"study_too_large", "", "--samples 1000000000", "--samples 1000000000 x 1 controller(s) makes 1e+09 flights"},
+    {"study_too_large", "", "--samples 1000000000", "samples 1000000000 x 1 controller(s) makes 1e+09 flights"},
 };
 
 class BadInput : public ::testing::TestWithParam<BadInputCase> {};

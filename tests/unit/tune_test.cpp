@@ -521,5 +521,50 @@ TEST(TuneCli, AWriteThatFailsPartWayEndsTheTuningWithOneLineAndExitOneAndMarksTh
   EXPECT_EQ(io::ReadResultMarker(out)->state, "failed");
 }
 
+// An interrupt at any moment, from before the folder exists through the reference's flights to the first
+// evaluations, with and without a slow writer: exit 130, no lock left behind, and either no folder or one whose
+// tune.json says what it holds (interrupted, with as many evaluations as history.csv has rows; none is an answer).
+TEST(TuneCli, AnInterruptAtAnyMomentExitsOneThirtyAndLeavesAFolderThatSaysWhatItHolds) {
+  const test::ScratchDir dir("tune_interrupt_any");
+  int index = 0;
+  for (const char* writer : {"", "env HELITRACK_TEST_SLOW_WRITER_MS=20 "}) {
+    // From 50 ms on: before that the signal can reach the shell or the program before main() (the window
+    // was 0.05-0.3 s after start).
+    for (const int delay_ms : {50, 100, 200, 300, 600}) {
+      for (const int signal : {SIGINT, SIGTERM}) {
+        const fs::path out = dir.path() / ("t" + std::to_string(index++));
+        std::string command = writer;
+        command += kCli;
+        command += " tune --quiet --controller " + test::kPidController;
+        command += " --search 'position_p[0,1]=0.3:3:log' --scenarios " + kPaperScenario + " ";
+        command += test::SourcePath("config/suite/orbit.yaml");
+        command += " --scale vehicle.mass_kg=0.9:1.1 --samples 4 --budget 20 --jobs 1 --set duration_s=16 --out ";
+        command += out.string();
+        const pid_t pid = StartInBackground(command);
+        ASSERT_GE(pid, 0);
+        std::this_thread::sleep_for(std::chrono::milliseconds(delay_ms));
+        kill(pid, signal);
+        int status = 0;
+        waitpid(pid, &status, 0);
+        std::string at = writer;
+        at += "signal " + std::to_string(signal) + " after " + std::to_string(delay_ms) + " ms";
+        ASSERT_TRUE(WIFEXITED(status)) << at << ": killed by signal " << (WIFSIGNALED(status) ? WTERMSIG(status) : 0);
+        const int code = WEXITSTATUS(status);
+        // 0 only if the whole tuning finished before the signal (not with these settings).
+        EXPECT_EQ(code, 130) << at;
+        EXPECT_FALSE(fs::exists(out.parent_path() / ("." + out.filename().string() + ".helitrack-lock"))) << at;
+        if (!fs::exists(out)) continue;  // interrupted before the folder was made: nothing written
+        const nlohmann::json doc = nlohmann::json::parse(test::ReadFile(out / "tune.json"));
+        EXPECT_EQ(doc["status"], "interrupted") << at;
+        EXPECT_EQ(test::ReadFile(out / ".helitrack-result").find("in_progress"), std::string::npos) << at;
+        const std::string history = test::ReadFile(out / "history.csv");
+        const long rows = history.empty() ? 0 : std::count(history.begin(), history.end(), '\n') - 1;
+        EXPECT_EQ(doc["evaluations"].get<long>(), rows) << at;
+        EXPECT_EQ(fs::exists(out / "tuned.yaml"), rows > 0) << at;
+      }
+    }
+  }
+}
+
 }  // namespace
 }  // namespace helitrack

@@ -37,14 +37,17 @@ struct WorkEstimate {
 /// The work of one flight of `scenario`.
 WorkEstimate EstimateWork(const Scenario& scenario);
 
-/// Throws ConfigError naming the key(s) and value(s) when a flight of `scenario` is beyond a limit above; the
-/// message names the flag that lifts the limits.
-void CheckWorkLimits(const Scenario& scenario);
-
-/// The same for a study of `flights` flights of `scenario`-like size (the per-flight limits, and the study's).
-void CheckStudyLimits(const Scenario& scenario, double flights, const std::string& flights_key);
-
 /// The flag that lifts the limits, as the CLI spells it.
 inline constexpr const char* kAllowLargeWorkFlag = "--allow-large-work";
+/// The same as Python spells it.
+inline constexpr const char* kAllowLargeWorkArgument = "allow_large_work=True";
+
+/// Throws ConfigError naming the key(s) and value(s) when a flight of `scenario` is beyond a limit above; the
+/// message names `lift`, what lifts the limits (the CLI's flag, or Python's argument).
+void CheckWorkLimits(const Scenario& scenario, const std::string& lift = kAllowLargeWorkFlag);
+
+/// The same for a study of `flights` flights of `scenario`-like size (the per-flight limits, and the study's).
+void CheckStudyLimits(const Scenario& scenario, double flights, const std::string& flights_key,
+                      const std::string& lift = kAllowLargeWorkFlag);
 
 }  // namespace helitrack::io

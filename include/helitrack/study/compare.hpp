@@ -36,6 +36,10 @@ struct CompareReport {
   bool any_failed = false;
 };
 
+/// The work limits of io/work_limits.hpp for every flight of the comparison, before anything flies: ConfigError
+/// naming the key and `lift` (what lifts the limits: the CLI's flag or Python's argument).
+void CheckCompareWork(const CompareSettings& settings, const std::string& lift);
+
 /// Resolves every scenario and checks its reference against the controller's limits (throws io::ConfigError before
 /// anything is flown), flies them on the runner and writes out_dir (empty: results/compare_<scenario name>) whole or
 /// not at all: <controller>/timeseries.csv and summary.json, comparison.json, comparison.md. Each controller's

@@ -30,6 +30,11 @@ struct RobustnessSettings {
   double plant_step_tolerance_m = 1e-4;  ///< on rms last 10 s, peak after the gust and max error [m]
 };
 
+/// The work limits of io/work_limits.hpp for the study (samples x controllers flights) and each controller's
+/// flight, before anything is drawn or flown: ConfigError naming the key and `lift` (the CLI's flag or Python's
+/// argument).
+void CheckRobustnessWork(const RobustnessSettings& settings, const std::string& lift);
+
 /// The coarser steps tried by plant_step_auto, as multiples of the scenario's step (coarsest first). A step must
 /// divide every controller period (LoadScenario checks it).
 inline constexpr double kPlantStepCandidates[] = {10.0, 5.0, 2.5, 2.0};

@@ -69,6 +69,11 @@ struct TuneSettings {
   double global_fraction = 0.6;
 };
 
+class TunePlan;
+/// The work limits of io/work_limits.hpp for every flight of the tuning (budget + 1 evaluations of every scenario
+/// and sample): ConfigError naming the key and `lift` (the CLI's flag or Python's argument).
+void CheckTuneWork(const TunePlan& plan, const std::string& lift);
+
 /// One flight's score against the reference flight (ObjectiveWeights). `gust`: the scenario has a gust within it.
 double FlightScore(const RunMetrics& candidate, const RunMetrics& reference, const ObjectiveWeights& weights,
                    bool gust, double time_after_onset_s);
