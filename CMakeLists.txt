@@ -55,56 +55,51 @@ if(HELITRACK_BUILD_TESTS OR HELITRACK_BUILD_BENCH)
   find_package(dlib REQUIRED)  # test oracle (box QP) and benchmark peer (dlib::mpc)
 endif()
 
+# One static library of a layer: its sources (globs), the alias helitrack::NAME, the public include folder and
+# position-independent code (every layer can be linked into the Python module).
+function(helitrack_layer name)
+  file(GLOB_RECURSE sources CONFIGURE_DEPENDS ${ARGN})
+  add_library(${name} STATIC ${sources})
+  add_library(helitrack::${name} ALIAS ${name})
+  target_include_directories(${name} PUBLIC
+    $<BUILD_INTERFACE:${CMAKE_CURRENT_SOURCE_DIR}/include>
+    $<INSTALL_INTERFACE:${CMAKE_INSTALL_INCLUDEDIR}>)
+  set_target_properties(${name} PROPERTIES POSITION_INDEPENDENT_CODE ON)
+endfunction()
+
 # Core library: math <- model <- control, estimation <- sim. Depends on Eigen only, so it can go onto a flight computer.
-file(GLOB_RECURSE HELITRACK_CORE_SOURCES CONFIGURE_DEPENDS
-     src/math/*.cpp src/model/*.cpp src/control/*.cpp src/estimation/*.cpp src/sim/*.cpp)
-add_library(helitrack STATIC ${HELITRACK_CORE_SOURCES})
-add_library(helitrack::helitrack ALIAS helitrack)
-target_include_directories(helitrack PUBLIC
-  $<BUILD_INTERFACE:${CMAKE_CURRENT_SOURCE_DIR}/include>
-  $<INSTALL_INTERFACE:${CMAKE_INSTALL_INCLUDEDIR}>)
+helitrack_layer(helitrack src/math/*.cpp src/model/*.cpp src/control/*.cpp src/estimation/*.cpp src/sim/*.cpp)
 target_link_libraries(helitrack PUBLIC Eigen3::Eigen PRIVATE $<BUILD_INTERFACE:helitrack_warnings>)
 target_compile_features(helitrack PUBLIC cxx_std_20)
-set_target_properties(helitrack PROPERTIES POSITION_INDEPENDENT_CODE ON)
 
 # I/O layer: YAML vehicle and scenario files, results files. The algorithms never touch files.
-file(GLOB_RECURSE HELITRACK_IO_SOURCES CONFIGURE_DEPENDS src/io/*.cpp)
-add_library(helitrack_io STATIC ${HELITRACK_IO_SOURCES})
-add_library(helitrack::helitrack_io ALIAS helitrack_io)
-target_include_directories(helitrack_io PUBLIC
-  $<BUILD_INTERFACE:${CMAKE_CURRENT_SOURCE_DIR}/include>
-  $<INSTALL_INTERFACE:${CMAKE_INSTALL_INCLUDEDIR}>)
+helitrack_layer(helitrack_io src/io/*.cpp)
 target_link_libraries(helitrack_io PUBLIC helitrack yaml-cpp nlohmann_json::nlohmann_json
                       PRIVATE fmt::fmt $<BUILD_INTERFACE:helitrack_warnings>)
 target_compile_definitions(helitrack_io PRIVATE HELITRACK_VERSION="${PROJECT_VERSION}")  # in result markers
-set_target_properties(helitrack_io PROPERTIES POSITION_INDEPENDENT_CODE ON)  # linked into the Python module
 if(HELITRACK_FUZZ)
   target_compile_options(helitrack_io PRIVATE -fsanitize=undefined)
 endif()
 
 # Studies: flights flown on a pool of threads and summarised (compare, robustness, suite). On top of io.
-file(GLOB_RECURSE HELITRACK_STUDY_SOURCES CONFIGURE_DEPENDS src/study/*.cpp)
-add_library(helitrack_study STATIC ${HELITRACK_STUDY_SOURCES})
-add_library(helitrack::helitrack_study ALIAS helitrack_study)
-target_include_directories(helitrack_study PUBLIC
-  $<BUILD_INTERFACE:${CMAKE_CURRENT_SOURCE_DIR}/include>
-  $<INSTALL_INTERFACE:${CMAKE_INSTALL_INCLUDEDIR}>)
+helitrack_layer(helitrack_study src/study/*.cpp)
 target_link_libraries(helitrack_study PUBLIC helitrack_io Threads::Threads
                       PRIVATE fmt::fmt $<BUILD_INTERFACE:helitrack_warnings>)
 target_compile_definitions(helitrack_study PRIVATE HELITRACK_VERSION="${PROJECT_VERSION}")
-set_target_properties(helitrack_study PROPERTIES POSITION_INDEPENDENT_CODE ON)  # linked into the Python module
+
+# Analysis: frequency responses, loop breaks and stability margins, measured on the closed loop (docs/margins.md).
+# FFTW (Debian's libfftw3-dev, found with pkg-config: Debian ships no CMake file for it) for the spectra.
+find_package(PkgConfig REQUIRED)
+pkg_check_modules(FFTW3 REQUIRED IMPORTED_TARGET fftw3)
+helitrack_layer(helitrack_analysis src/analysis/*.cpp)
+target_link_libraries(helitrack_analysis PUBLIC helitrack_io PRIVATE PkgConfig::FFTW3 fmt::fmt
+                      $<BUILD_INTERFACE:helitrack_warnings>)
 
 # Tuning: controller settings found by optimisation over studies (NLopt: CRS2-LM then BOBYQA; docs/tuning.md).
 find_package(NLopt REQUIRED)
-file(GLOB_RECURSE HELITRACK_TUNE_SOURCES CONFIGURE_DEPENDS src/tune/*.cpp)
-add_library(helitrack_tune STATIC ${HELITRACK_TUNE_SOURCES})
-add_library(helitrack::helitrack_tune ALIAS helitrack_tune)
-target_include_directories(helitrack_tune PUBLIC
-  $<BUILD_INTERFACE:${CMAKE_CURRENT_SOURCE_DIR}/include>
-  $<INSTALL_INTERFACE:${CMAKE_INSTALL_INCLUDEDIR}>)
+helitrack_layer(helitrack_tune src/tune/*.cpp)
 target_link_libraries(helitrack_tune PUBLIC helitrack_study NLopt::nlopt
                       PRIVATE fmt::fmt yaml-cpp $<BUILD_INTERFACE:helitrack_warnings>)
-set_target_properties(helitrack_tune PROPERTIES POSITION_INDEPENDENT_CODE ON)
 
 # MPI study runner (optional): rank 0 hands out flights, gathers and writes (docs/scale.md).
 if(HELITRACK_WITH_MPI)
@@ -125,7 +120,8 @@ file(GLOB HELITRACK_APP_SOURCES CONFIGURE_DEPENDS apps/*.cpp)
 add_executable(helitrack_cli ${HELITRACK_APP_SOURCES})
 set_target_properties(helitrack_cli PROPERTIES OUTPUT_NAME helitrack)
 target_compile_definitions(helitrack_cli PRIVATE HELITRACK_VERSION="${PROJECT_VERSION}")
-target_link_libraries(helitrack_cli PRIVATE helitrack_tune helitrack_study helitrack_io CLI11::CLI11 fmt::fmt helitrack_warnings)
+target_link_libraries(helitrack_cli PRIVATE helitrack_analysis helitrack_tune helitrack_study helitrack_io CLI11::CLI11 fmt::fmt
+                      helitrack_warnings)
 if(TARGET helitrack_mpi)
   target_link_libraries(helitrack_cli PRIVATE helitrack_mpi)
   target_compile_definitions(helitrack_cli PRIVATE HELITRACK_HAVE_MPI=1)

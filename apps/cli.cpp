@@ -175,7 +175,28 @@ int RunCli(int argc, char** argv) {
                      "Fly each evaluation over the ranks of mpirun/srun; rank 0 optimises and writes (docs/tuning.md)");
 #endif
 
+  AnalyzeCliOptions analyze;
+  CLI::App* analyze_cmd = app.add_subcommand(
+      "analyze", "Loop breaks and stability margins at hover trim, measured on the nonlinear loop (docs/margins.md)");
+  analyze_cmd->add_option("scenario", analyze.scenario_file, "Scenario YAML file")->required();
+  analyze_cmd->add_option("--break", analyze.breaks,
+                          "Break point (repeatable): actuator.thrust_main_n, actuator.thrust_tail_n, "
+                          "actuator.tilt_lon_rad, actuator.tilt_lat_rad, command.roll_rad, command.pitch_rad, "
+                          "command.yaw_rad (default: the four actuator channels)");
+  analyze_cmd->add_option("--from", analyze.from_hz, "Chirp start frequency [Hz]")->capture_default_str();
+  analyze_cmd->add_option("--to", analyze.to_hz, "Chirp stop frequency [Hz]")->capture_default_str();
+  analyze_cmd->add_option("--sweep", analyze.sweep_s, "Chirp length [s]")->capture_default_str();
+  analyze_cmd->add_option("--magnitude", analyze.magnitude, "Chirp amplitude (default: per break point)");
+  analyze_cmd->add_flag("--bisect", analyze.bisect,
+                        "Also find, on the nonlinear flight, the transport delay and the actuator effectiveness at "
+                        "which it loses stability");
+  analyze_cmd->add_option("--out", analyze.out_dir, "Results folder (default: results/analyze_<scenario name>)");
+  AddOverrides(analyze_cmd, &analyze.overrides, "Override a scenario setting, KEY=VALUE (repeatable)");
+  analyze_cmd->add_flag("--quiet", analyze.quiet, "Print nothing on success");
+  AddAllowLargeWork(analyze_cmd, &analyze.allow_large_work);
+
   const std::vector<std::pair<CLI::App*, std::function<int()>>> commands = {
+      {analyze_cmd, [&] { return RunAnalyze(analyze); }},
       {trim_cmd, [&] { return RunTrim(trim); }},
       {run_cmd, [&] { return RunScenario(run); }},
       {compare_cmd, [&] { return RunCompare(compare); }},

@@ -75,6 +75,21 @@ struct TuneCliOptions {
   bool mpi = false;  ///< fly each evaluation over the MPI ranks; only in builds with MPI
 };
 
+/// `analyze`: loop breaks measured on the nonlinear loop at hover trim (docs/margins.md).
+struct AnalyzeCliOptions {
+  std::string scenario_file;
+  std::vector<std::string> breaks;  ///< injection-point names; empty: the four actuator channels
+  std::vector<std::string> overrides;
+  std::string out_dir;
+  double from_hz = 0.05, to_hz = 20.0, sweep_s = 120.0;
+  double magnitude = 0.0;  ///< 0: the default per break point
+  bool bisect = false;     ///< also find the delay and effectiveness boundaries on the nonlinear flight
+  double max_delay_s = 0.5, max_factor = 20.0;
+  bool quiet = false;
+  bool allow_large_work = false;
+};
+
+int RunAnalyze(const AnalyzeCliOptions& options);
 int RunTrim(const TrimCliOptions& options);
 int RunTune(const TuneCliOptions& options);
 int RunSuite(const SuiteCliOptions& options);

@@ -318,6 +318,24 @@ class PlotTools(unittest.TestCase):
         self.assertIn("cannot read", missing.stderr + missing.stdout)
         self.assertNotIn("Traceback", missing.stderr)
 
+    def test_plot_analysis_draws_a_bode_per_loop_with_the_margins_it_was_given(self):
+        folder = os.path.join(self.work, "analysis")
+        r = run([CLI, "analyze", os.path.join(SOURCE_DIR, "config", "analysis", "hover_paper.yaml"), "--break",
+                 "actuator.tilt_lon_rad", "--break", "actuator.thrust_main_n", "--sweep", "40", "--quiet",
+                 "--out", folder])
+        self.assertEqual(r.returncode, 0, r.stderr)
+        r = run([PYTHON, os.path.join(TOOLS, "plot_analysis.py"), folder])
+        self.assertEqual(r.returncode, 0, r.stderr)
+        for name in ("bode_tilt_lon_rad.png", "bode_thrust_main_n.png", "nichols.png"):
+            self.assertTrue(os.path.getsize(os.path.join(folder, name)) > 10000, name)
+        # The phase is shifted by whole turns so that the crossover reads against -180 deg.
+        with open(os.path.join(folder, "analysis.json")) as f:
+            loop = json.load(f)["loops"][0]
+        m, resp = loop["margins"], loop["response"]
+        k = min(range(len(resp["frequency_hz"])), key=lambda i: abs(resp["frequency_hz"][i] - m["crossover_hz"]))
+        self.assertTrue(-360.0 < resp["phase_deg"][k] <= 0.0, resp["phase_deg"][k])
+        self.assertAlmostEqual(resp["phase_deg"][k] + 180.0, m["phase_margin_deg"], delta=10.0)
+
 
 def plt_image_size(path):
     """(height, width) in pixels of a PNG."""

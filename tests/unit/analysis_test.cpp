@@ -1,0 +1,295 @@
+// The analysis room (docs/margins.md): margins from a frequency response against a loop whose margins are known in
+// closed form, the disk margin against brute force, Welch's estimate against a filter's exact response, the broken
+// loop measured in closed loop against the loop it was built from (with noise inside the loop, where the direct
+// estimate is biased), the chirp's shape, and the margins measured on the nonlinear helicopter loop against the
+// stability boundaries found on the nonlinear flight.
+#include <gtest/gtest.h>
+
+#include <cmath>
+#include <algorithm>
+#include <complex>
+#include <filesystem>
+#include <nlohmann/json.hpp>
+#include <random>
+#include <string>
+#include <vector>
+
+#include "helitrack/analysis/excitation.hpp"
+#include "helitrack/analysis/loop_break.hpp"
+#include "helitrack/analysis/margins.hpp"
+#include "helitrack/analysis/spectral.hpp"
+#include "helitrack/io/scenario_io.hpp"
+#include "test_util.hpp"
+
+namespace helitrack::analysis {
+namespace {
+
+constexpr double kPi = 3.14159265358979323846;
+using C = std::complex<double>;
+
+// L(s) = (kp + kd s) e^{-s tau} / s^2: a double integrator under PD control behind a pure delay.
+C PdDelayLoop(double w, double kp, double kd, double tau) {
+  const C s(0.0, w);
+  return (kp + kd * s) * std::exp(-s * tau) / (s * s);
+}
+
+// Bisection for the root of f on [a, b] (f(a), f(b) of opposite signs): the oracle's own solver.
+template <class F>
+double Root(F f, double a, double b) {
+  for (int i = 0; i < 200; ++i) {
+    const double m = 0.5 * (a + b);
+    ((f(a) < 0.0) == (f(m) < 0.0) ? a : b) = m;
+  }
+  return 0.5 * (a + b);
+}
+
+TEST(Margins, APdControlledDoubleIntegratorWithADelayHasItsClosedFormMargins) {
+  const double kp = 1.0, kd = 1.2, tau = 0.1;
+  // Gain crossover: |kp + j kd w| = w^2, so w^2 = (kd^2 + sqrt(kd^4 + 4 kp^2)) / 2.
+  const double wc = std::sqrt(0.5 * (kd * kd + std::sqrt(std::pow(kd, 4) + 4.0 * kp * kp)));
+  const double pm = std::atan2(kd * wc, kp) - wc * tau;  // 180 deg + arg L at wc [rad]
+  // Phase crossover: atan(kd w / kp) = w tau; the gain margin is 1 / |L| there.
+  const double wp = Root([&](double w) { return std::atan2(kd * w, kp) - w * tau; }, 2.0, 100.0);
+  const double gm_db = -20.0 * std::log10(std::abs(PdDelayLoop(wp, kp, kd, tau)));
+  std::vector<double> f;
+  std::vector<C> l;
+  for (const double hz : LogFrequencies(0.01, 10.0, 400)) {
+    f.push_back(hz);
+    l.push_back(PdDelayLoop(2.0 * kPi * hz, kp, kd, tau));
+  }
+  const LoopMargins m = MarginsOf(f, l);
+  ASSERT_TRUE(m.phase_margin_deg && m.crossover_hz && m.delay_margin_s && m.gain_margin_up_db);
+  EXPECT_NEAR(*m.crossover_hz, wc / (2.0 * kPi), 1e-3 * wc);
+  EXPECT_NEAR(*m.phase_margin_deg, pm * 180.0 / kPi, 0.05);
+  EXPECT_NEAR(*m.delay_margin_s, pm / wc, 1e-3);
+  EXPECT_NEAR(*m.gain_margin_up_hz, wp / (2.0 * kPi), 2e-3 * wp);
+  EXPECT_NEAR(*m.gain_margin_up_db, gm_db, 0.05);
+  // The delay margin is the delay that closes the phase margin: with it added the loop is at the boundary.
+  std::vector<C> delayed;
+  for (std::size_t k = 0; k < f.size(); ++k) delayed.push_back(PdDelayLoop(2.0 * kPi * f[k], kp, kd, tau + pm / wc));
+  EXPECT_NEAR(*MarginsOf(f, delayed).phase_margin_deg, 0.0, 0.1);
+}
+
+TEST(Margins, TheDiskMarginIsTheBruteForcePeakOfSMinusAHalfAndLiesInsideTheClassicalMargins) {
+  const double kp = 2.0, kd = 1.5, tau = 0.05;
+  std::vector<double> f;
+  std::vector<C> l;
+  for (const double hz : LogFrequencies(0.01, 20.0, 2000)) {
+    f.push_back(hz);
+    l.push_back(PdDelayLoop(2.0 * kPi * hz, kp, kd, tau));
+  }
+  const LoopMargins m = MarginsOf(f, l);
+  double peak = 0.0;
+  for (double w = 2.0 * kPi * 0.01; w < 2.0 * kPi * 20.0; w *= 1.0001)
+    peak = std::max(peak, std::abs(1.0 / (1.0 + PdDelayLoop(w, kp, kd, tau)) - 0.5));
+  EXPECT_NEAR(m.disk_alpha, 1.0 / peak, 2e-3 / peak);
+  // Disk margins are conservative: a disk's gain and phase ranges lie within the one-at-a-time margins.
+  ASSERT_TRUE(m.gain_margin_up_db && m.phase_margin_deg);
+  EXPECT_LE(20.0 * std::log10(m.disk_gain_high), *m.gain_margin_up_db + 1e-9);
+  EXPECT_LE(m.disk_phase_deg, *m.phase_margin_deg + 1e-9);
+  EXPECT_NEAR(m.disk_gain_low * m.disk_gain_high, 1.0, 1e-12);  // balanced: symmetric in dB
+}
+
+TEST(Margins, DiskRangesOfKnownAlphas) {
+  double low = 0.0, high = 0.0, phase = 0.0;
+  DiskRanges(0.5, &low, &high, &phase);
+  EXPECT_NEAR(low, 0.6, 1e-12);
+  EXPECT_NEAR(high, 1.0 / 0.6, 1e-12);
+  EXPECT_NEAR(phase, 2.0 * std::atan(0.25) * 180.0 / kPi, 1e-12);
+  DiskRanges(2.0, &low, &high, &phase);
+  EXPECT_EQ(low, 0.0);
+  EXPECT_TRUE(std::isinf(high));
+  EXPECT_NEAR(phase, 90.0, 1e-12);
+}
+
+// y[k] = 0.3 x[k] + 0.2 x[k-1] + 0.7 y[k-1]: H(z) = (0.3 + 0.2 z^-1) / (1 - 0.7 z^-1).
+C FilterResponse(double f_hz, double dt) {
+  const C z1 = std::exp(C(0.0, -2.0 * kPi * f_hz * dt));
+  return (0.3 + 0.2 * z1) / (1.0 - 0.7 * z1);
+}
+
+TEST(Spectral, WelchRecoversAKnownFilterAndItsCoherenceIsOneWithoutNoise) {
+  const double dt = 0.01;
+  std::mt19937_64 rng(7);
+  std::normal_distribution<double> n(0.0, 1.0);
+  std::vector<double> x(20000), y(20000);
+  double y_prev = 0.0, x_prev = 0.0;
+  for (std::size_t k = 0; k < x.size(); ++k) {
+    x[k] = n(rng);
+    y[k] = 0.3 * x[k] + 0.2 * x_prev + 0.7 * y_prev;
+    x_prev = x[k];
+    y_prev = y[k];
+  }
+  const FrequencyResponse r = FrequencyResponseOf(x, y, dt, 512);
+  ASSERT_EQ(r.size(), 256u);
+  for (std::size_t k = 2; k < r.size(); k += 17) {
+    const C exact = FilterResponse(r.frequency_hz[k], dt);
+    EXPECT_NEAR(20.0 * std::log10(std::abs(r.response[k]) / std::abs(exact)), 0.0, 0.1) << r.frequency_hz[k];
+    EXPECT_NEAR(std::arg(r.response[k] / exact) * 180.0 / kPi, 0.0, 1.0) << r.frequency_hz[k];
+    EXPECT_GT(r.coherence[k], 0.99) << r.frequency_hz[k];
+  }
+}
+
+TEST(Spectral, CoherenceFallsAsNoiseIsAddedToTheOutput) {
+  // White x through a unit gain plus white noise of equal power: gamma^2 = 1 / (1 + 1) = 0.5 at every frequency.
+  std::mt19937_64 rng(11);
+  std::normal_distribution<double> n(0.0, 1.0);
+  std::vector<double> x(200000), y(200000);
+  for (std::size_t k = 0; k < x.size(); ++k) {
+    x[k] = n(rng);
+    y[k] = x[k] + n(rng);
+  }
+  const FrequencyResponse r = FrequencyResponseOf(x, y, 0.01, 256);
+  double mean = 0.0;
+  for (const double g : r.coherence) mean += g / static_cast<double>(r.size());
+  EXPECT_NEAR(mean, 0.5, 0.02);
+}
+
+// A discrete loop with noise inside it: u = c + d, c = -K * (P u + v), v white noise, d the excitation. The direct
+// estimate -c/u mixes in the noise path; the broken-loop estimate from d recovers L = K P.
+TEST(Spectral, TheBrokenLoopFromTheExcitationRecoversTheLoopDespiteNoiseInsideIt) {
+  const double dt = 0.01;
+  std::mt19937_64 rng(3);
+  std::normal_distribution<double> n(0.0, 1.0);
+  const std::size_t count = 200000;
+  std::vector<double> d(count), u(count), c(count);
+  // P: y[k] = 0.9 y[k-1] + 0.1 u[k-1] (a lag); K: a gain of 2 with a one-sample delay (causal loop).
+  double y = 0.0, u_prev = 0.0, y_prev = 0.0;
+  for (std::size_t k = 0; k < count; ++k) {
+    y = 0.9 * y + 0.1 * u_prev;
+    const double v = 0.3 * n(rng);
+    d[k] = n(rng);
+    c[k] = -2.0 * (y_prev + v);
+    u[k] = c[k] + d[k];
+    u_prev = u[k];
+    y_prev = y;
+  }
+  const FrequencyResponse r = BrokenLoopResponseOf(d, u, c, dt, 1024);
+  const FrequencyResponse direct = FrequencyResponseOf(u, c, dt, 1024);  // -c/u, biased by the noise
+  double worst_direct = 0.0;
+  for (std::size_t k = 5; k < 200; k += 23) {
+    const C z1 = std::exp(C(0.0, -2.0 * kPi * r.frequency_hz[k] * dt));
+    const C exact = 2.0 * (0.1 * z1 / (1.0 - 0.9 * z1)) * z1;  // K P with K's one-sample delay
+    // Within three times CIFER's random error of the estimate (its coherence falls where |L| is small against
+    // the noise the loop carries), and within 5 % where the coherence is high.
+    const double error = std::abs(r.response[k] / exact - 1.0);
+    EXPECT_LT(error, 3.0 * r.random_error[k] + 0.01) << r.frequency_hz[k] << " Hz, coherence " << r.coherence[k];
+    if (r.coherence[k] > 0.8) {
+      EXPECT_LT(error, 0.05) << r.frequency_hz[k];
+    }
+    worst_direct = std::max(worst_direct, std::abs(-direct.response[k] / exact - 1.0));
+  }
+  EXPECT_GT(worst_direct, 0.2) << "the direct estimate should show the noise's bias (else the test proves nothing)";
+}
+
+TEST(Excitation, TheLogChirpHoldsThenSweepsFromStartToStopWithinItsFades) {
+  LogChirpSettings s;
+  s.magnitude = 0.2;
+  s.start_frequency_hz = 0.5;
+  s.stop_frequency_hz = 8.0;
+  s.hold_s = 4.0;
+  s.sweep_s = 20.0;
+  s.fade_in_s = 1.0;
+  s.fade_out_s = 2.0;
+  s.start_time_s = 3.0;
+  ASSERT_FALSE(ValidateLogChirp(s).has_value());
+  const LogChirp chirp(s);
+  EXPECT_EQ(chirp(2.99), 0.0);
+  EXPECT_EQ(chirp(3.0 + 24.01), 0.0);
+  EXPECT_DOUBLE_EQ(chirp.FrequencyHz(3.0 + 2.0), 0.5);
+  EXPECT_NEAR(chirp.FrequencyHz(3.0 + 4.0 + 10.0), std::sqrt(0.5 * 8.0), 1e-12);  // halfway in log
+  EXPECT_NEAR(chirp.FrequencyHz(3.0 + 24.0), 8.0, 1e-12);
+  double peak = 0.0;
+  for (double t = 3.0; t < 27.0; t += 1e-3) peak = std::max(peak, std::abs(chirp(t)));
+  EXPECT_NEAR(peak, 0.2, 1e-3);
+  // The phase is continuous at the end of the hold: no step in the value there.
+  EXPECT_NEAR(chirp(7.0 - 1e-7), chirp(7.0 + 1e-7), 1e-6);
+  s.stop_frequency_hz = 0.4;
+  EXPECT_TRUE(ValidateLogChirp(s).has_value());
+}
+
+// The paper's helicopter at hover: the delay margin measured from the tilt loops' sweeps predicts the transport
+// delay at which the nonlinear flight loses stability, and the tilt loop's gain-reduction margin the effectiveness,
+// within 10 %, for both force models.
+TEST(LoopBreak, MeasuredMarginsPredictTheNonlinearStabilityBoundaries) {
+  for (const char* fidelity : {"paper", "full"}) {
+    const io::Scenario scenario = HoverOperatingPoint(io::LoadScenario(
+        test::SourcePath("config/analysis/hover_paper.yaml"), {{std::string("plant.fidelity=") + fidelity}, ""}));
+    io::Scenario sweep_flight = scenario;
+    sweep_flight.simulation.duration_s = 76.0;
+    SweepSettings sweep;
+    sweep.point = InjectionPoint::kActuatorTiltLon;
+    sweep.chirp.magnitude = 0.005;
+    sweep.chirp.start_frequency_hz = 0.05;
+    sweep.chirp.stop_frequency_hz = 20.0;
+    sweep.chirp.sweep_s = 70.0;
+    sweep.chirp.start_time_s = 5.0;
+    const LoopMeasurement m = MeasureLoopBreak(sweep_flight, sweep);
+    ASSERT_FALSE(m.flight_failed) << m.failure_reason;
+    ASSERT_TRUE(m.margins.delay_margin_s && m.margins.gain_margin_down_db) << fidelity;
+    io::Scenario flight = scenario;
+    flight.simulation.duration_s = 12.0;
+    const StabilityTest test;
+    const auto delay = DelayAtInstability(flight, test, 0.5);
+    ASSERT_TRUE(delay.has_value()) << fidelity;
+    EXPECT_NEAR(*m.margins.delay_margin_s / *delay, 1.0, 0.10) << fidelity << ": measured " << *m.margins.delay_margin_s
+                                                               << " s, nonlinear " << *delay << " s";
+    const auto factor = EffectivenessAtInstability(flight, test, 2, false, 20.0);
+    ASSERT_TRUE(factor.has_value()) << fidelity;
+    const double predicted = std::pow(10.0, *m.margins.gain_margin_down_db / 20.0);
+    EXPECT_NEAR(predicted / *factor, 1.0, 0.10) << fidelity << ": measured factor " << predicted << ", nonlinear "
+                                                << *factor;
+  }
+}
+
+TEST(LoopBreak, AnUnknownBreakPointOrAChirpOutsideTheFlightIsRefused) {
+  const io::Scenario scenario = HoverOperatingPoint(io::LoadScenario(test::SourcePath("config/analysis/hover_paper.yaml")));
+  SweepSettings sweep;
+  sweep.point = InjectionPoint::kReferenceNorth;
+  EXPECT_THROW(MeasureLoopBreak(scenario, sweep), std::invalid_argument);
+  sweep.point = InjectionPoint::kActuatorTiltLat;
+  sweep.chirp.sweep_s = 100.0;  // the flight is 20 s
+  EXPECT_THROW(MeasureLoopBreak(scenario, sweep), std::invalid_argument);
+}
+
+}  // namespace
+}  // namespace helitrack::analysis
+
+namespace helitrack::analysis {
+namespace {
+
+TEST(AnalyzeCli, WritesEveryActuatorLoopsMarginsAndTheNonlinearBoundariesIntoAResultFolder) {
+  const test::ScratchDir dir("analyze_cli");
+  const std::string out = (dir.path() / "a").string();
+  const test::CommandResult r = test::RunCommand(test::kCli + " analyze " +
+                                                 test::SourcePath("config/analysis/hover_paper.yaml") +
+                                                 " --sweep 60 --bisect --out " + out);
+  ASSERT_EQ(r.exit_code, 0) << r.output;
+  const nlohmann::json doc = nlohmann::json::parse(test::ReadFile(std::filesystem::path(out) / "analysis.json"));
+  ASSERT_EQ(doc["loops"].size(), 4u);
+  for (const auto& loop : doc["loops"]) {
+    EXPECT_GT(loop["coherent_points"].get<int>(), 10) << loop["break"];
+    EXPECT_TRUE(loop["margins"]["phase_margin_deg"].is_number()) << loop["break"];
+    EXPECT_EQ(loop["response"]["frequency_hz"].size(), loop["response"]["coherence"].size());
+  }
+  EXPECT_TRUE(doc["nonlinear_boundaries"]["delay_at_instability_s"].is_number());
+  EXPECT_TRUE(std::filesystem::exists(std::filesystem::path(out) / ".helitrack-result"));
+}
+
+TEST(AnalyzeCli, AnUnknownBreakPointIsExitTwoNamingItAndWritesNothing) {
+  const test::ScratchDir dir("analyze_bad");
+  const std::string out = (dir.path() / "a").string();
+  for (const char* bad_text : {"--break reference.north_m", "--break actuator.tilt", "--from 5 --to 1"}) {
+    const std::string bad = bad_text;
+    const test::CommandResult r = test::RunCommand(test::kCli + " analyze " +
+                                                   test::SourcePath("config/analysis/hover_paper.yaml") + " " + bad +
+                                                   " --out " + out);
+    EXPECT_EQ(r.exit_code, 2) << bad << "\n" << r.output;
+    EXPECT_EQ(std::count(r.output.begin(), r.output.end(), '\n'), 1) << r.output;
+    EXPECT_NE(r.output.find(bad.substr(0, bad.find(' '))), std::string::npos) << r.output;
+    EXPECT_FALSE(std::filesystem::exists(out)) << bad;
+  }
+}
+
+}  // namespace
+}  // namespace helitrack::analysis
