@@ -21,7 +21,7 @@ std::mutex& PlannerLock() {
 // A real-to-complex transform of one segment length, owning its buffers.
 class RealFft {
  public:
-  explicit RealFft(int n) : n_(n) {
+  explicit RealFft(int n) {
     in_ = fftw_alloc_real(static_cast<std::size_t>(n));
     out_ = fftw_alloc_complex(static_cast<std::size_t>(n / 2 + 1));
     const std::lock_guard<std::mutex> guard(PlannerLock());
@@ -43,7 +43,6 @@ class RealFft {
   std::complex<double> Bin(int k) const { return {out_[k][0], out_[k][1]}; }
 
  private:
-  int n_;
   double* in_ = nullptr;
   fftw_complex* out_ = nullptr;
   fftw_plan plan_ = nullptr;
