@@ -155,11 +155,11 @@ MUTANTS = [
      "ref.jerk_ned_mps3 = Vec3(-r * w * w * w * sn, -r * w * w * w * c, 0.0);", "Reference*:Helix*:OuterLoop*",
      "helix jerk (input gains from the reference)"),
     # --- sim --------------------------------------------------------------------------------------------------
-    ("sim-nonfinite-ignored", "src/sim/simulation.cpp", "if (!state.AllFinite() || !std::isfinite(error)) {",
+    ("sim-nonfinite-ignored", "src/sim/closed_loop.cpp", "if (!state_.AllFinite() || !std::isfinite(error)) {",
      "if (false) {", "SimulationFailure.*", "a non-finite state fails the run"),
-    ("sim-one-sample-short", "src/sim/simulation.cpp",
-     "const long samples = static_cast<long>(std::floor(s.duration_s / period + 1e-9)) + 1;",
-     "const long samples = static_cast<long>(std::floor(s.duration_s / period + 1e-9));",
+    ("sim-one-sample-short", "src/sim/closed_loop.cpp",
+     "samples_ = static_cast<long>(std::floor(settings.duration_s / period_s_ + 1e-9)) + 1;",
+     "samples_ = static_cast<long>(std::floor(settings.duration_s / period_s_ + 1e-9));",
      "Simulation.*:MultiRateSchedule.*", "samples at t = 0 .. duration, both ends"),
     ("sim-measures-air-velocity", "src/sim/simulation.cpp",
      "m.velocity_ned_mps = GroundVelocity(state, disturbance);",
@@ -186,10 +186,10 @@ MUTANTS = [
      "the scenario's line velocity"),
     ("io-cost-horizon-key", "src/io/kinds/controller_kinds.cpp", "r.Read(\"cost_horizon\", &s->cost_horizon);",
      "r.Read(\"control_horizon\", &s->cost_horizon);", "Scenario.*", "N2 read from cost_horizon"),
-    ("io-summary-failed", "src/io/results_io.cpp", "j[\"failed\"] = m.failed;", "j[\"failed\"] = false;",
+    ("io-summary-failed", "src/io/summary_json.cpp", "j[\"failed\"] = m.failed;", "j[\"failed\"] = false;",
      "RunCli.*:CompareCli.*", "summary.json marks a failed run"),
-    ("io-csv-xref", "src/io/results_io.cpp", "x.position_ned_m.z(), r.position_ned_m.x(),",
-     "x.position_ned_m.z(), r.position_ned_m.y(),", "RunCli.*:Csv*", "timeseries.csv x_ref_m column"),
+    ("io-csv-xref", "src/io/timeseries_csv.cpp", "    {\"x_ref_m\", [](S s) { return s.reference.position_ned_m.x(); }},",
+     "    {\"x_ref_m\", [](S s) { return s.reference.position_ned_m.y(); }},", "RunCli.*:Csv*", "timeseries.csv x_ref_m column"),
     ("cli-trim-json-ab-swapped", "apps/cmd_trim.cpp",
      "{\"a\", trim.inputs.tilt_lon_rad},    {\"b\", trim.inputs.tilt_lat_rad},",
      "{\"a\", trim.inputs.tilt_lat_rad},    {\"b\", trim.inputs.tilt_lon_rad},", "TrimCli.*", "trim --json a and b"),
@@ -205,21 +205,21 @@ MUTANTS = [
      "if (false) {", "TuneOptimiser.*", "BOBYQA refines the global stage's best point"),
     ("tune-best-kept-worst", "src/tune/optimiser.cpp", "    if (value < best_value) {", "    if (value > best_value || evaluations == 1) {",
      "TuneOptimiser.*", "the best point is the lowest value seen"),
-    ("tune-recovery-never", "src/tune/tune.cpp",
+    ("tune-recovery-never", "src/tune/objective.cpp",
      "  return m.recovery_time_s ? *m.recovery_time_s : time_after_onset_s;",
      "  return m.recovery_time_s ? *m.recovery_time_s : 0.0 * time_after_onset_s;", "TuneObjective.*",
      "a flight that never recovers counts the rest of the flight"),
-    ("tune-saturation-absolute", "src/tune/tune.cpp",
+    ("tune-saturation-absolute", "src/tune/objective.cpp",
      "  score += w.saturation * (c.saturated_fraction - r.saturated_fraction);",
      "  score += w.saturation * c.saturated_fraction;", "TuneObjective.*", "saturation counts against the reference's"),
-    ("tune-log-scale", "src/tune/tune.cpp",
+    ("tune-log-scale", "src/tune/tune_plan.cpp",
      "    double v = p.log ? std::exp(std::log(p.low) + t * (std::log(p.high) - std::log(p.low))) : p.low + t * (p.high - p.low);",
      "    double v = p.low + t * (p.high - p.low);", "TunePlan.*", "log ranges are searched on log(value)"),
-    ("tune-tied-index", "src/tune/tune.cpp",
+    ("tune-tied-index", "src/tune/tune_plan.cpp",
      "    for (std::size_t index : p.indices) lists[p.key][index] =",
      "    for (std::size_t index : {p.indices.front()}) lists[p.key][index] =", "TunePlan.*",
      "KEY[i,j] sets both elements"),
-    ("tune-tail-term", "src/tune/tune.cpp", "  result.objective = result.mean + w.tail_weight * result.tail;",
+    ("tune-tail-term", "src/tune/objective.cpp", "  result.objective = result.mean + w.tail_weight * result.tail;",
      "  result.objective = result.mean;", "TuneCli.*", "the objective carries the tail quantile"),
     ("cli-run-exit-code", "apps/cmd_run.cpp", "    return kExitRunFailed;\n", "    return kExitOk;\n", "RunCli.*",
      "run exits 1 when the flight fails"),
@@ -228,7 +228,144 @@ MUTANTS = [
      "    return kExitBadInput;",
      "  } catch (const io::ConfigError& e) {\n    std::fprintf(stderr, \"helitrack: error: %s\\n\", e.what());\n"
      "    return kExitRunFailed;", "RunCli.*:BadScenario*:CompareCli.*:TrimCli.*", "bad input exits 2"),
+    # --- the closed loop (sim/closed_loop) -------------------------------------------------------------------------
+    ("loop-delay-one-more", "src/sim/closed_loop.cpp",
+     "delay_line_.resize(static_cast<std::size_t>(delay_steps_));",
+     "delay_line_.resize(static_cast<std::size_t>(delay_steps_ + 1));", "ClosedLoop.*",
+     "the transport delay delays by exactly its steps (off by one in the ring)"),
+    ("loop-effectiveness-dropped", "src/sim/closed_loop.cpp",
+     "  applied_ = RotorInputsFromVector(settings_.actuators.effectiveness.cwiseProduct(RotorInputsAsVector(delayed)));",
+     "  applied_ = delayed;", "ClosedLoop.*", "the effectiveness scales each channel"),
+    ("loop-actuator-injection-axis", "src/sim/closed_loop.cpp",
+     "    commanded_.tilt_lon_rad += Injected(P::kActuatorTiltLon, t);",
+     "    commanded_.tilt_lat_rad += Injected(P::kActuatorTiltLon, t);", "ClosedLoop.*",
+     "an actuator injection arrives on its own channel (swapped axis)"),
+    ("loop-imu-sees-current-input", "src/sim/closed_loop.cpp",
+     "PlantDerivative(world_, settings_.plant, state_, last_applied_, wind);",
+     "PlantDerivative(world_, settings_.plant, state_, held_, wind);", "ClosedLoop.*:ClosedLoopPins.*:SensingScenario*",
+     "the IMU reads the input applied over the step that ended at t (the loop equals Simulate's flight)"),
+    ("loop-reference-injection-sign", "src/sim/closed_loop.cpp",
+     "    sample.reference.position_ned_m += Vec3(Injected(P::kReferenceNorth, t), Injected(P::kReferenceEast, t),",
+     "    sample.reference.position_ned_m -= Vec3(Injected(P::kReferenceNorth, t), Injected(P::kReferenceEast, t),",
+     "ClosedLoop.*", "a reference injection adds to the reference"),
+    ("loop-sink-rate", "src/sim/closed_loop.cpp", "    if (s.sink && sample_index_ % s.every == 0) s.sink(sample);",
+     "    if (s.sink && (sample_index_ + 1) % s.every == 0) s.sink(sample);", "ClosedLoop.*",
+     "a sink at its own rate sees every N-th sample, the first included"),
+    ("body-force-frame", "src/model/plant_derivative.cpp",
+     "(body_to_ned * (model_detail::RotorForceBody(options.force_model, u, tilt) + d.force_body_n) + d.force_ned_n) /",
+     "(body_to_ned * model_detail::RotorForceBody(options.force_model, u, tilt) + d.force_body_n + d.force_ned_n) /",
+     "ClosedLoop.*", "a body-axis force turns with the airframe (wrong frame: NED)"),
+    ("sensing-gnss-offset-sign", "src/sim/sensing.cpp",
+     "      gnss.position_ned_m += at_validity.gnss_position_ned_m;",
+     "      gnss.position_ned_m -= at_validity.gnss_position_ned_m;", "ClosedLoop.*", "a sensor injection adds to the output"),
+    ("mpc-inner-offset-dropped", "src/control/mpc_backstepping_controller.cpp",
+     "  command.euler_desired_rad += offset.euler_rad;\n", "", "ClosedLoop.*",
+     "the outer/inner injection reaches the MPC + backstepping's inner loop"),
+    ("pid-psi-wrapped", "src/control/cascaded_pid.cpp",
+     "  out->euler_desired_rad.z() = ref.yaw_rad + WrapAngle(out->euler_desired_rad.z() - ref.yaw_rad);\n", "",
+     "Newcomer.*", "the PID logs psi_d unwrapped"),
+    ("flight-designed-on-world", "src/io/scenario_flight.cpp",
+     "MakeController(options.design_vehicle ? *options.design_vehicle : scenario.design_vehicle, scenario.controller);",
+     "MakeController(options.design_vehicle ? *options.design_vehicle : scenario.vehicle, scenario.controller);",
+     "ClosedLoop.*", "the controller is designed on the design vehicle, not the world"),
+    ("runner-design-on-world", "src/study/runner.cpp", "  options.design_vehicle = &flight.design_vehicle;",
+     "  options.design_vehicle = &flight.scenario.vehicle;", "Robustness*:Study*",
+     "a study of model error designs every controller on the nominal vehicle"),
+    ("pid-thrust-offset-dropped", "src/control/cascaded_pid.cpp",
+     "std::clamp(thrust + offset.thrust_main_n, s.thrust_min_n, s.thrust_max_n);",
+     "std::clamp(thrust, s.thrust_min_n, s.thrust_max_n);", "ClosedLoop.*", "the thrust command injection reaches the PID"),
+    ("mpc-thrust-offset-dropped", "src/control/mpc_backstepping_controller.cpp",
+     "  command.thrust_main_n += offset.thrust_main_n;\n", "", "ClosedLoop.*",
+     "the thrust command injection reaches the MPC + backstepping"),
+    ("sensing-gyro-offset-sign", "src/sim/sensing.cpp", "    sample.gyro_radps += offsets.gyro_radps;",
+     "    sample.gyro_radps -= offsets.gyro_radps;", "ClosedLoop.*", "a gyro offset adds to the gyro's output"),
+    ("range-low-above-high", "src/io/range_option.cpp", "  if (rules.empty_allowed && !(r.low <= r.high))",
+     "  if (rules.empty_allowed && !(r.low <= r.high + 1e300))", "Robustness*:BadScale*",
+     "a range whose LOW exceeds HIGH is refused"),
+    # --- sensors and the filter ----------------------------------------------------------------------------------
+    ("imu-bias-dropped", "src/sim/sensors.cpp", "  s.accel_mps2 += accel_bias_ + accel_noise;",
+     "  s.accel_mps2 += accel_noise;", "ImuSensor.*:ErrorStateEkf.*", "the accelerometer reads its bias"),
+    ("gnss-latency-ignored", "src/sim/sensors.cpp",
+     "  if (oldest.time_s + settings_.latency_s > time_s + 5e-7) return false;",
+     "  if (oldest.time_s > time_s + 5e-7) return false;", "GnssSensor.*:Sensing*:ErrorStateEkf.*",
+     "a GNSS solution arrives after its latency"),
+    ("ekf-gate-never-rejects", "src/estimation/error_state_ekf.cpp", "  if (!(*nis <= gate)) return false;",
+     "  if (!(*nis <= 1e300)) return false;", "ErrorStateEkf.*:Sensing*", "a gate that never rejects"),
+    # --- trajectories -------------------------------------------------------------------------------------------
+    ("lemniscate-v-rate", "src/control/trajectories/lemniscate.cpp", "  const Vec2 v(a * w * c1, a * w * c2);",
+     "  const Vec2 v(a * w * c1, 0.5 * a * w * c2);", "Trajector*", "the lemniscate's velocity is its position's derivative"),
+    ("lemniscate-jerk-term", "src/control/trajectories/lemniscate.cpp",
+     "  const Vec2 jerk(-a * w * w * w * c1, -4.0 * a * w * w * w * c2);",
+     "  const Vec2 jerk(-a * w * w * w * c1, -2.0 * a * w * w * w * c2);", "Trajector*", "the jerk of v = (A/2) sin 2 theta"),
+    ("yaw-along-velocity-rate-sign", "src/control/trajectories/yaw.cpp",
+     "    *rate = (vx * r.acceleration_ned_mps2.y() - vy * r.acceleration_ned_mps2.x()) / speed2;",
+     "    *rate = (vy * r.acceleration_ned_mps2.x() - vx * r.acceleration_ned_mps2.y()) / speed2;", "Trajector*:Yaw*",
+     "d/dt atan2(vy, vx)"),
+    ("yaw-towards-point-swapped", "src/control/trajectories/yaw.cpp", "  *heading = std::atan2(dy, dx);",
+     "  *heading = std::atan2(dx, dy);", "Trajector*:Yaw*", "the heading towards a point (swapped axes)"),
+    ("orbit-yaw-faces-out", "src/control/trajectories/orbit.cpp",
+     "  ref.yaw_rad = s.angular_rate_radps * t + s.phase_rad + kPi;",
+     "  ref.yaw_rad = s.angular_rate_radps * t + s.phase_rad;", "Trajector*:Yaw*", "the orbit faces its centre"),
+    ("feasibility-tilt-ignored", "src/control/trajectories/feasibility.cpp", "    if (tilt > limits.tilt_max_rad) {",
+     "    if (tilt > 10.0 * limits.tilt_max_rad) {", "Feasib*:Trajector*", "a reference beyond the tilt limit is infeasible"),
+    ("feasibility-gravity-sign", "src/control/trajectories/feasibility.cpp",
+     "    const Vec3 specific = Vec3(0.0, 0.0, g) - r.acceleration_ned_mps2;  // thrust per mass, along -body z",
+     "    const Vec3 specific = Vec3(0.0, 0.0, g) + r.acceleration_ned_mps2;  // thrust per mass, along -body z",
+     "Feasib*:Trajector*", "thrust per mass m (g e3 - a)"),
+    # --- studies --------------------------------------------------------------------------------------------------
+    ("journal-partial-line-kept", "src/study/journal.cpp",
+     "  if (complete < text.size()) {  // the last line was cut short by the kill: drop it, the flight is flown again",
+     "  if (false) {  // the last line was cut short by the kill: drop it, the flight is flown again",
+     "StudyJournal*:Robustness*:StudyFolder*", "a journal line cut short by a kill is dropped, the flight flown again"),
+    ("journal-record-dropped", "src/study/robustness.cpp",
+     "    journal.Append(outcome.record);  // before anything else: a kill from here on loses nothing\n", "",
+     "StudyJournal*:Robustness*:StudyFolder*", "every flight is journalled (a resumed study flies only what is missing)"),
+    ("runner-index-shift", "src/study/robustness.cpp", "    records[outcome.record.index] = std::move(outcome.record);",
+     "    records[(outcome.record.index + 1) % records.size()] = std::move(outcome.record);",
+     "Robustness*:StudyRunner*:Study*", "a flight's record lands at its own index"),
+    ("mpi-delivered-twice", "src/mpi/mpi_runner.cpp", "    on_done(std::move(outcome));\n    ++done;",
+     "    on_done(FlightOutcome(outcome));\n    on_done(std::move(outcome));\n    ++done;", "Mpi*:Robustness*",
+     "a rank's result merged once"),
+    ("unique-name-collides", "src/study/runner.cpp", "  for (int k = 2; used->count(name); ++k) name = stem + \"_\" + std::to_string(k);",
+     "  for (int k = 2; used->count(name) && k < 2; ++k) name = stem + \"_\" + std::to_string(k);",
+     "UniqueName*:Compare*:Suite*", "two controllers of one stem get stem and stem_2"),
+    # --- Python bindings ------------------------------------------------------------------------------------------
+    ("py-robustness-seed", "python/src/simulation_bindings.cpp", "        settings.seed = seed;\n        settings.controller_files = controller_files;",
+     "        settings.seed = seed + 1;\n        settings.controller_files = controller_files;", "robustness",
+     "robustness from Python passes its seed (equal to the CLI's study)"),
+    ("py-study-jobs-unchecked", "python/src/simulation_bindings.cpp",
+     "  if (jobs < 0) throw py::value_error(\"jobs must be 0 (every core) or positive, got \" + std::to_string(jobs));",
+     "  if (jobs < -1000) throw py::value_error(\"jobs must be 0 (every core) or positive, got \" + std::to_string(jobs));",
+     "jobs", "a negative number of jobs is refused"),
+    # --- the analysis room ---------------------------------------------------------------------------------------
+    ("broken-loop-sign", "src/analysis/spectral.cpp", "r.response.push_back(-dc.response[k] / du.response[k]);",
+     "r.response.push_back(dc.response[k] / du.response[k]);", "Spectral.*:LoopBreak.*",
+     "L = -S_dc / S_du (negative feedback)"),
+    ("cross-spectrum-conjugate", "src/analysis/spectral.cpp", "      s.sxy[k - 1] += std::conj(a) * b;",
+     "      s.sxy[k - 1] += a * std::conj(b);", "Spectral.*:LoopBreak.*", "S_xy = E[conj(X) Y]"),
+    ("delay-margin-2pi", "src/analysis/margins.cpp",
+     "        const double delay = (pm * kPi / 180.0) / (2.0 * kPi * fc);",
+     "        const double delay = (pm * kPi / 180.0) / fc;", "Margins.*:LoopBreak.*", "the delay margin is PM / w_c"),
+    ("disk-margin-half", "src/analysis/margins.cpp", "    const double d = std::abs(s - 0.5);",
+     "    const double d = std::abs(s);", "Margins.*", "the balanced disk margin is 1 / max |S - 1/2|"),
+    ("chirp-hold-phase", "src/analysis/excitation.cpp",
+     "    phase = w0 * s_.hold_s + w0 * std::expm1(b * (t - s_.hold_s)) / b;",
+     "    phase = w0 * std::expm1(b * (t - s_.hold_s)) / b;", "Excitation.*", "the chirp's phase is continuous"),
+    # --- input ---------------------------------------------------------------------------------------------------
+    ("did-you-mean-off", "src/io/config_reader.cpp", "  if (tie) return std::nullopt;  // two keys equally close",
+     "  if (tie || true) return std::nullopt;  // two keys equally close", "Newcomer.*",
+     "an unknown key one typo away gets a did-you-mean"),
+    ("utf8-continuation", "src/io/config_reader.cpp", "      if ((p[i] & 0xC0) != 0x80) return false;",
+     "      if ((p[i] & 0x80) != 0x80) return false;", "Cases/BadInput.*", "UTF-8 continuation bytes are 10xxxxxx"),
+    ("tune-zero-evaluations", "src/tune/tune_study.cpp", "  if (result.history.empty()) {\n    // Stopped",
+     "  if (false) {\n    // Stopped", "TuneCli.AnInterrupt*", "an interrupt before the first evaluation writes no tuned file"),
 ]
+
+
+def Room(path):
+    """The room of a file: its folder under src/, or its top folder (apps, python, tests)."""
+    parts = path.split("/")
+    return parts[1] if parts[0] == "src" and len(parts) > 2 else parts[0]
 
 
 def log(message):
@@ -257,7 +394,7 @@ def sync_copy(copy_dir):
         shutil.copymode(src, dst)
 
 
-def build(copy_dir, build_dir, jobs):
+def build(copy_dir, build_dir, jobs, python=False):
     if not os.path.isfile(os.path.join(build_dir, "build.ninja")):
         launcher = ["-DCMAKE_CXX_COMPILER_LAUNCHER=ccache"] if shutil.which("ccache") else []
         # The flags of the usual developer build (Release, warnings as errors): the same compile lines, so
@@ -265,7 +402,8 @@ def build(copy_dir, build_dir, jobs):
         subprocess.run(["cmake", "-S", copy_dir, "-B", build_dir, "-G", "Ninja", "-DCMAKE_BUILD_TYPE=Release",
                         "-DHELITRACK_WERROR=ON", "-DHELITRACK_BUILD_BENCH=OFF"] + launcher, check=True,
                        capture_output=True)
-    r = subprocess.run(["cmake", "--build", build_dir, "-j", str(jobs), "--target", "helitrack_tests"],
+    targets = ["helitrack_tests"] + (["helitrack_python"] if python else [])
+    r = subprocess.run(["cmake", "--build", build_dir, "-j", str(jobs), "--target"] + targets,
                        capture_output=True, text=True)
     return r.returncode == 0, r.stdout[-4000:] + r.stderr[-4000:]
 
@@ -285,11 +423,31 @@ def run_tests(copy_dir, build_dir, gtest_filter, timeout):
     return r.returncode == 0, failed
 
 
+def run_pytest(copy_dir, build_dir, keyword, timeout):
+    """The Python suite of the copy (python/tests) against its build's module and CLI; `keyword` a pytest -k."""
+    env = dict(os.environ, PYTHONPATH=os.path.join(build_dir, "python"),
+               HELITRACK_CLI=os.path.join(build_dir, "bin", "helitrack"), HELITRACK_SOURCE_DIR=copy_dir)
+    args = ["/usr/bin/python3", "-m", "pytest", "-x", "-q", "-p", "no:cacheprovider", os.path.join(copy_dir, "python", "tests")]
+    if keyword:
+        args += ["-k", keyword]
+    try:
+        r = subprocess.run(args, cwd=copy_dir, capture_output=True, text=True, timeout=timeout, env=env)
+    except subprocess.TimeoutExpired:
+        return False, ["(timeout)"]
+    failed = sorted(set(re.findall(r"^FAILED (\S+)", r.stdout, re.M)))
+    if r.returncode != 0 and not failed:
+        failed = [f"(pytest exit {r.returncode})"]
+    return r.returncode == 0, failed
+
+
 def main(argv):
     parser = argparse.ArgumentParser(description=__doc__, formatter_class=argparse.RawDescriptionHelpFormatter)
     parser.add_argument("--work", default=os.path.join(SOURCE_DIR, "build-mutation"),
                         help="folder for the copy and its build (default: build-mutation/)")
     parser.add_argument("--only", nargs="*", help="run only these mutant ids")
+    parser.add_argument("--room", nargs="*",
+                        help="run only the mutants of these rooms: the folder under src/ (math, model, control, "
+                             "estimation, sim, io, study, tune, analysis) or apps, python")
     parser.add_argument("--list", action="store_true", help="list the mutants and exit")
     parser.add_argument("--jobs", type=int, default=1, help="parallel compiles of the one build (default 1)")
     parser.add_argument("--timeout", type=float, default=1200.0, help="seconds per test run (default 1200)")
@@ -301,7 +459,7 @@ def main(argv):
     ids = [m[0] for m in MUTANTS]
     if len(ids) != len(set(ids)):
         sys.exit("mutation.py: duplicate mutant ids")
-    selected = [m for m in MUTANTS if not args.only or m[0] in args.only]
+    selected = [m for m in MUTANTS if (not args.only or m[0] in args.only) and (not args.room or Room(m[1]) in args.room)]
     if args.only and len(selected) != len(args.only):
         sys.exit(f"mutation.py: unknown mutant ids: {sorted(set(args.only) - set(ids))}")
     if args.list:
@@ -340,13 +498,15 @@ def main(argv):
             with open(target, "w") as f:
                 f.write(text.replace(original, replacement))
             try:
-                ok, output = build(copy_dir, build_dir, args.jobs)
+                ok, output = build(copy_dir, build_dir, args.jobs, python=path.startswith("python/"))
                 if not ok:
                     entry["status"], entry["detail"] = "no-build", output[-600:]
                 else:
-                    passed, failed = run_tests(copy_dir, build_dir, hint, args.timeout)
+                    # A binding's mutant is for the Python suite (its hint a pytest -k); the rest for the unit suite.
+                    runner = run_pytest if path.startswith("python/") else run_tests
+                    passed, failed = runner(copy_dir, build_dir, hint, args.timeout)
                     if passed:
-                        passed, failed = run_tests(copy_dir, build_dir, "", args.timeout)
+                        passed, failed = runner(copy_dir, build_dir, "", args.timeout)
                     entry["status"] = "survived" if passed else "killed"
                     entry["killed_by"] = failed
             finally:

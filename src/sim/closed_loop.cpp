@@ -106,10 +106,11 @@ void ClosedLoop::Reset() {
   const RotorInputs applied_trim =
       RotorInputsFromVector(effectiveness.cwiseProduct(RotorInputsAsVector(trim_inputs_)));
   if (sensing_) {
-    sensing_->SetOutputOffsets({});  // the pad before take-off is not offset
+    // The sensor offsets act on the pad before take-off too (its times are negative): a signal that is non-zero
+    // there is a bias the filter aligns with, as a real sensor's would be.
+    SetSensorOffsets();
     sensing_->Reset();
     sensing_->AlignAtRest(settings_.initial_state);
-    SetSensorOffsets();
   }
   // Actuator states (servos, flapping) start in equilibrium with what they receive at the hover trim.
   state_ = InitializeActuatorsAtTrim(world_, settings_.plant, settings_.initial_state, applied_trim);

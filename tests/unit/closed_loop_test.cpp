@@ -210,16 +210,22 @@ TEST(ClosedLoop, ACommandInjectionOffsetsTheInnerLoopsAttitudeCommandByExactlyIt
 }
 
 TEST(ClosedLoop, AThrustCommandInjectionReachesTheMainRotorCommand) {
-  const io::Scenario sc = Load(test::kPaperScenario, {"duration_s=0.3"}, test::kPidController);
-  io::ScenarioFlight injected(sc), nominal(sc);
-  ASSERT_EQ(injected.loop().Inject(InjectionPoint::kCommandThrustMain, StepAt(0.195, 4.0)), InjectionError::kNone);
-  injected.loop().AdvanceTo(0.2);
-  nominal.loop().AdvanceTo(0.2);
-  injected.loop().Step();
-  nominal.loop().Step();
-  EXPECT_NEAR(injected.loop().controller_output().inputs.thrust_main_n -
-                  nominal.loop().controller_output().inputs.thrust_main_n,
-              4.0, 1e-9);
+  for (const std::string& controller : {test::kTunedController, test::kPidController}) {
+    const io::Scenario sc = Load(test::kPaperScenario, {"duration_s=0.3"}, controller);
+    io::ScenarioFlight injected(sc), nominal(sc);
+    ASSERT_EQ(injected.loop().Inject(InjectionPoint::kCommandThrustMain, StepAt(0.195, 4.0)), InjectionError::kNone);
+    std::vector<SimulationSample> a, b;
+    injected.loop().Subscribe([&](const SimulationSample& s) { a.push_back(s); });
+    nominal.loop().Subscribe([&](const SimulationSample& s) { b.push_back(s); });
+    injected.loop().Run();
+    nominal.loop().Run();
+    // At the first injected sample (the states still equal) the main-rotor command differs by the offset.
+    std::size_t k = 0;
+    while (k < a.size() && a[k].time_s < 0.195) ++k;
+    ASSERT_LT(k, a.size());
+    ASSERT_EQ(a[k].state.position_ned_m, b[k].state.position_ned_m);
+    EXPECT_NEAR(a[k].output.inputs.thrust_main_n - b[k].output.inputs.thrust_main_n, 4.0, 1e-9) << controller;
+  }
 }
 
 TEST(ClosedLoop, AReferenceInjectionMovesThePositionTheControllerTracks) {
@@ -298,6 +304,22 @@ TEST(ClosedLoop, ASensorInjectionReachesTheEstimator) {
   const double estimate_error_shift = (a.measurement.position_ned_m.x() - offset.loop().state().position_ned_m.x()) -
                                       (b.measurement.position_ned_m.x() - nominal.loop().state().position_ned_m.x());
   EXPECT_NEAR(estimate_error_shift, 0.5, 0.05);
+}
+
+// A constant offset on the gyro, from before take-off, is what a gyro bias is: the filter aligns on the pad with
+// it and estimates it as one (the offset is applied on the pad too). Added after the alignment, the same offset
+// is learned only at the bias random walk's pace.
+TEST(ClosedLoop, AGyroOffsetFromThePadIsEstimatedAsAGyroBias) {
+  const io::Scenario sc = Load(test::kRtkScenario, {"duration_s=2", "wind.gust.enabled=false"});
+  io::ScenarioFlight offset(sc), nominal(sc);
+  ASSERT_EQ(offset.loop().Inject(InjectionPoint::kImuGyroZ, [](double) { return 0.002; }), InjectionError::kNone);
+  offset.loop().Reset();  // align again, now with the offset on the pad
+  offset.loop().Run();
+  nominal.loop().Run();
+  const Vec3 shift = offset.loop().last_sample().estimate.gyro_bias_radps -
+                     nominal.loop().last_sample().estimate.gyro_bias_radps;
+  EXPECT_NEAR(shift.z(), 0.002, 1e-4);
+  EXPECT_LT(shift.head<2>().norm(), 1e-4);
 }
 
 TEST(ClosedLoop, AnInjectionItCannotHonourIsRefusedAndNothingIsAdded) {

@@ -74,7 +74,7 @@ class SensingLoop {
   /// Runs the sensors with the vehicle at rest at `state` from time -duration to 0 (exclusive), long enough for
   /// the estimator's alignment: the vehicle on its pad before take-off.
   void AlignAtRest(const PlantState& state);
-  /// Offsets added to every sample from now on (empty: none, the default). Not applied during AlignAtRest's pad.
+  /// Offsets added to every sample from now on, AlignAtRest's pad included (empty: none, the default).
   void SetOutputOffsets(SensorOutputOffsetsAt offsets_at) { offsets_at_ = std::move(offsets_at); }
   [[nodiscard]] double AlignmentDuration() const;
 
