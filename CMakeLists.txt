@@ -90,15 +90,17 @@ target_compile_definitions(helitrack_study PRIVATE HELITRACK_VERSION="${PROJECT_
 # Analysis: frequency responses, loop breaks and stability margins, measured on the closed loop (docs/margins.md).
 # FFTW (Debian's libfftw3-dev, found with pkg-config: Debian ships no CMake file for it) for the spectra.
 find_package(PkgConfig REQUIRED)
-pkg_check_modules(FFTW3 REQUIRED IMPORTED_TARGET fftw3)
+pkg_check_modules(FFTW3 REQUIRED fftw3)
 helitrack_layer(helitrack_analysis src/analysis/*.cpp)
-target_link_libraries(helitrack_analysis PUBLIC helitrack_io PRIVATE PkgConfig::FFTW3 fmt::fmt
+# By the library's plain name (libfftw3, a system library), so that the installed package needs no pkg-config.
+target_include_directories(helitrack_analysis PRIVATE ${FFTW3_INCLUDE_DIRS})
+target_link_libraries(helitrack_analysis PUBLIC helitrack_io PRIVATE ${FFTW3_LIBRARIES} fmt::fmt
                       $<BUILD_INTERFACE:helitrack_warnings>)
 
 # Tuning: controller settings found by optimisation over studies (NLopt: CRS2-LM then BOBYQA; docs/tuning.md).
 find_package(NLopt REQUIRED)
 helitrack_layer(helitrack_tune src/tune/*.cpp)
-target_link_libraries(helitrack_tune PUBLIC helitrack_study NLopt::nlopt
+target_link_libraries(helitrack_tune PUBLIC helitrack_study helitrack_analysis NLopt::nlopt
                       PRIVATE fmt::fmt yaml-cpp $<BUILD_INTERFACE:helitrack_warnings>)
 
 # MPI study runner (optional): rank 0 hands out flights, gathers and writes (docs/scale.md).
@@ -129,7 +131,7 @@ endif()
 
 include(GNUInstallDirs)
 include(CMakePackageConfigHelpers)
-install(TARGETS helitrack helitrack_io helitrack_study helitrack_tune EXPORT helitrackTargets
+install(TARGETS helitrack helitrack_io helitrack_study helitrack_analysis helitrack_tune EXPORT helitrackTargets
         ARCHIVE DESTINATION ${CMAKE_INSTALL_LIBDIR}
         LIBRARY DESTINATION ${CMAKE_INSTALL_LIBDIR}
         INCLUDES DESTINATION ${CMAKE_INSTALL_INCLUDEDIR})

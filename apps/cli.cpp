@@ -166,6 +166,14 @@ int RunCli(int argc, char** argv) {
   tune_cmd->add_option("--weight", tune.weights, "An objective weight, NAME=VALUE (docs/tuning.md; repeatable)");
   tune_cmd->add_option("--global-fraction", tune.study.global_fraction, "Share of the budget for the global stage")
       ->capture_default_str();
+  tune_cmd->add_option("--min-gain-margin-db", tune.study.margins.min_gain_margin_db,
+                       "Every candidate's actuator loops at hover keep this gain margin, up and down (docs/margins.md)")
+      ->check(CLI::NonNegativeNumber);
+  tune_cmd->add_option("--min-phase-margin-deg", tune.study.margins.min_phase_margin_deg,
+                       "... this phase margin [deg] (MIL-F-9490D: 45)")
+      ->check(CLI::NonNegativeNumber);
+  tune_cmd->add_option("--min-delay-margin-s", tune.study.margins.min_delay_margin_s, "... this delay margin [s]")
+      ->check(CLI::NonNegativeNumber);
   tune_cmd->add_option("--out", tune.out_dir, "Results folder (default: results/tune_<controller file stem>)");
   AddOverrides(tune_cmd, &tune.study.overrides, "Override a setting of every scenario, KEY=VALUE (repeatable)");
   AddAllowLargeWork(tune_cmd, &tune.allow_large_work);

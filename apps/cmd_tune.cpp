@@ -89,6 +89,11 @@ int RunTune(const TuneCliOptions& o) {
   command += fmt::format(" --samples {} --budget {} --seed {}", plan.settings.samples, o.study.budget, o.study.seed);
   for (const std::string& w : o.weights) command += " --weight " + w;
   for (const std::string& v : o.study.overrides) command += " --set " + v;
+  const tune::MarginRequirements& margins = o.study.margins;
+  if (margins.min_gain_margin_db > 0.0) command += fmt::format(" --min-gain-margin-db {}", margins.min_gain_margin_db);
+  if (margins.min_phase_margin_deg > 0.0)
+    command += fmt::format(" --min-phase-margin-deg {}", margins.min_phase_margin_deg);
+  if (margins.min_delay_margin_s > 0.0) command += fmt::format(" --min-delay-margin-s {}", margins.min_delay_margin_s);
 
   if (g_stop_signal != 0) {
     fmt::print(stderr, "helitrack: tune interrupted before flying; nothing written\n");

@@ -122,12 +122,19 @@ FrequencyResponse BrokenLoopResponseOf(std::span<const double> d, std::span<cons
                                        double dt_s, int segment) {
   const FrequencyResponse du = FrequencyResponseOf(d, u, dt_s, segment);
   const FrequencyResponse dc = FrequencyResponseOf(d, c, dt_s, segment);
+  // Where the excitation has (almost) no power, u = c + d is c and the ratio tends to -1 whatever the loop: a
+  // deterministic simulation can still show a high coherence there. Such bins (the excitation 40 dB below its peak
+  // in this window) are given coherence 0, so they are neither margins nor the composite's choice.
+  const CrossSpectra excitation = WelchCrossSpectra(d, d, dt_s, segment);
+  const double peak = *std::max_element(excitation.sxx.begin(), excitation.sxx.end());
   FrequencyResponse r;
   r.frequency_hz = du.frequency_hz;
   for (std::size_t k = 0; k < du.size(); ++k) {
+    const bool excited = excitation.sxx[k] >= 1e-4 * peak && peak > 0.0;
     r.response.push_back(-dc.response[k] / du.response[k]);
-    r.coherence.push_back(std::min(du.coherence[k], dc.coherence[k]));
-    r.random_error.push_back(std::max(du.random_error[k], dc.random_error[k]));
+    r.coherence.push_back(excited ? std::min(du.coherence[k], dc.coherence[k]) : 0.0);
+    r.random_error.push_back(excited ? std::max(du.random_error[k], dc.random_error[k])
+                                     : std::numeric_limits<double>::infinity());
   }
   return r;
 }

@@ -13,11 +13,17 @@ long StepsPer(double rate_hz, double plant_step_s) { return std::max(1L, Integer
 
 }  // namespace
 
-ErrorStateEkfSettings EkfSettingsFromSensors(const SensorSettings& s, double gravity_mps2) {
+ErrorStateEkfSettings EkfSettingsFromSensors(const SensorSettings& s, const SensorSettings& installed,
+                                             double gravity_mps2) {
   ErrorStateEkfSettings f;
   f.gravity_mps2 = gravity_mps2;
-  f.imu_period_s = 1.0 / s.imu.rate_hz;
-  f.imu_position_body_m = s.imu.position_body_m;
+  // Installed and clocked: the filter is told these.
+  f.imu_period_s = 1.0 / installed.imu.rate_hz;
+  f.imu_position_body_m = installed.imu.position_body_m;
+  f.heading = installed.heading.type == HeadingSensorType::kMagnetometer ? HeadingAiding::kMagnetometer
+                                                                          : HeadingAiding::kGnssYaw;
+  f.fusion_horizon_s = installed.gnss.latency_s + f.imu_period_s;
+  // Assumed: the datasheet's figures.
   f.gyro_noise_density_radps_rthz = s.imu.gyro_noise_density_radps_rthz;
   f.accel_noise_density_mps2_rthz = s.imu.accel_noise_density_mps2_rthz;
   f.gyro_bias_random_walk_radps_rts = s.imu.gyro_bias_random_walk_radps_rts;
@@ -27,15 +33,16 @@ ErrorStateEkfSettings EkfSettingsFromSensors(const SensorSettings& s, double gra
   f.gyro_clip_sigma_radps = s.imu.gyro_range_radps;
   f.gnss_position_sigma_m = s.gnss.position_sigma_m;
   f.gnss_velocity_sigma_mps = s.gnss.velocity_sigma_mps;
-  f.heading = s.heading.type == HeadingSensorType::kMagnetometer ? HeadingAiding::kMagnetometer
-                                                                  : HeadingAiding::kGnssYaw;
   f.magnetic_field_ned_t = s.heading.field_ned_t;
   f.magnetometer_sigma_t = s.heading.magnetometer_noise_t;
   f.yaw_sigma_rad = s.heading.yaw_noise_rad;
   f.baro_sigma_m = s.baro.noise_m;
   f.baro_drift_random_walk_mrts = s.baro.drift_random_walk_mrts;
-  f.fusion_horizon_s = s.gnss.latency_s + f.imu_period_s;
   return f;
+}
+
+ErrorStateEkfSettings EkfSettingsFromSensors(const SensorSettings& s, double gravity_mps2) {
+  return EkfSettingsFromSensors(s, s, gravity_mps2);
 }
 
 std::optional<std::string> ValidateSensingSettings(const SensingSettings& s, double plant_step_s) {

@@ -1,6 +1,8 @@
 // The robust objective: a flight's score against the reference flight, the weights, and the evaluator that flies a candidate's batch and scores it (docs/tuning.md).
 #include "helitrack/tune/tune.hpp"
 
+#include "helitrack/analysis/loop_break.hpp"
+
 #include <fmt/core.h>
 #include <yaml-cpp/yaml.h>
 
@@ -151,7 +153,57 @@ CandidateScore Evaluator::Score(const std::vector<double>& values) const {
   result.mean = sum / static_cast<double>(scores.size());
   result.tail = Quantile(scores, w.tail_quantile);
   result.objective = result.mean + w.tail_weight * result.tail;
+  if (!refused && plan_.settings.margins.Any()) {
+    std::vector<std::string> nominal = plan_.settings.overrides;
+    nominal.insert(nominal.end(), overrides.begin(), overrides.end());
+    MeasureCandidateMargins(io::LoadScenario(plan_.scenarios.front().file, {nominal, plan_.settings.controller_file}),
+                            plan_.settings.margins, &result);
+    result.objective += w.failure * result.margin_shortfall;
+  }
   return result;
+}
+
+void MeasureCandidateMargins(const io::Scenario& scenario, const MarginRequirements& requirements,
+                             CandidateScore* score) {
+  io::Scenario hover = analysis::HoverOperatingPoint(scenario);
+  hover.simulation.duration_s = 66.0;
+  score->gain_margin_db.reset();
+  score->phase_margin_deg.reset();
+  score->delay_margin_s.reset();
+  const auto worst = [](std::optional<double>* into, const std::optional<double>& value) {
+    if (value && (!*into || *value < **into)) *into = value;
+  };
+  for (const InjectionPoint point : {InjectionPoint::kActuatorThrustMain, InjectionPoint::kActuatorThrustTail,
+                                     InjectionPoint::kActuatorTiltLon, InjectionPoint::kActuatorTiltLat}) {
+    analysis::SweepSettings sweep;
+    sweep.point = point;
+    // Amplitudes of `helitrack analyze` (docs/margins.md): small against the trim and the limits.
+    sweep.chirp.magnitude = point == InjectionPoint::kActuatorThrustMain   ? 0.8
+                            : point == InjectionPoint::kActuatorThrustTail ? 0.1
+                                                                           : 0.005;
+    sweep.chirp.start_frequency_hz = 0.05;
+    sweep.chirp.stop_frequency_hz = 20.0;
+    sweep.chirp.sweep_s = 60.0;
+    sweep.chirp.start_time_s = 5.0;
+    const analysis::LoopMeasurement m = analysis::MeasureLoopBreak(hover, sweep);
+    if (m.flight_failed || m.coherent_points < 2) {  // a loop that diverges under a small sweep has no margin
+      score->margin_shortfall = 1.0;
+      return;
+    }
+    std::optional<double> gm = m.margins.gain_margin_up_db;
+    if (m.margins.gain_margin_down_db && (!gm || -*m.margins.gain_margin_down_db < *gm))
+      gm = -*m.margins.gain_margin_down_db;
+    worst(&score->gain_margin_db, gm);
+    worst(&score->phase_margin_deg, m.margins.phase_margin_deg);
+    worst(&score->delay_margin_s, m.margins.delay_margin_s);
+  }
+  const auto shortfall = [](const std::optional<double>& value, double required) {
+    if (!(required > 0.0) || !value) return 0.0;  // no requirement, or no crossover to fall short at
+    return std::max(0.0, (required - *value) / required);
+  };
+  score->margin_shortfall = std::max({shortfall(score->gain_margin_db, requirements.min_gain_margin_db),
+                                      shortfall(score->phase_margin_deg, requirements.min_phase_margin_deg),
+                                      shortfall(score->delay_margin_s, requirements.min_delay_margin_s)});
 }
 
 TuneResult RunTune(const TunePlan& plan, const Evaluator& evaluator,

@@ -33,7 +33,10 @@ std::string HistoryCsv(const TunePlan& plan, const std::vector<HistoryRow>& rows
     csv.push_back(',');
     csv.append(p.text, 0, p.text.find('='));
   }
-  csv += ",objective,mean,tail,failed_flights,cached,best_so_far,rejected\n";
+  const bool margins = plan.settings.margins.Any();  // the measured margins' columns, with requirements only
+  csv += ",objective,mean,tail,failed_flights,cached,best_so_far,rejected";
+  csv += margins ? ",gain_margin_db,phase_margin_deg,delay_margin_s,margin_shortfall\n" : "\n";
+  const auto optional = [](const std::optional<double>& v) { return v ? fmt::format("{}", *v) : std::string(); };
   for (const HistoryRow& r : rows) {
     csv += fmt::format("{},{}", r.evaluation, StageName(r.stage));
     for (std::size_t i = 0; i < r.values.size(); ++i) {
@@ -43,8 +46,13 @@ std::string HistoryCsv(const TunePlan& plan, const std::vector<HistoryRow>& rows
     std::string rejected = r.score.rejected;
     std::replace(rejected.begin(), rejected.end(), '"', '\'');
     std::replace(rejected.begin(), rejected.end(), '\n', ' ');
-    csv += fmt::format(",{},{},{},{},{},{},\"{}\"\n", r.score.objective, r.score.mean,
-                       r.score.tail, r.score.failed_flights, r.cached ? 1 : 0, r.best_so_far, rejected);
+    csv += fmt::format(",{},{},{},{},{},{},\"{}\"", r.score.objective, r.score.mean, r.score.tail,
+                       r.score.failed_flights, r.cached ? 1 : 0, r.best_so_far, rejected);
+    if (margins) {
+      csv += fmt::format(",{},{},{},{}", optional(r.score.gain_margin_db), optional(r.score.phase_margin_deg),
+                         optional(r.score.delay_margin_s), r.score.margin_shortfall);
+    }
+    csv.push_back('\n');
   }
   return csv;
 }

@@ -275,7 +275,10 @@ nlohmann::json TunePlan::Identity() const {
           {"seed", settings.seed},
           {"overrides", settings.overrides},
           {"global_fraction", settings.global_fraction},
-          {"objective", WeightsToJson(settings.weights)}};
+          {"objective", WeightsToJson(settings.weights)},
+          {"margin_requirements", {{"min_gain_margin_db", settings.margins.min_gain_margin_db},
+                                   {"min_phase_margin_deg", settings.margins.min_phase_margin_deg},
+                                   {"min_delay_margin_s", settings.margins.min_delay_margin_s}}}};
 }
 
 }  // namespace helitrack::tune

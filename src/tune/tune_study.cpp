@@ -20,6 +20,11 @@ void RecordOutcome(const TuneResult& r, nlohmann::json* doc) {
                     {"mean", r.best_score.mean},
                     {"tail", r.best_score.tail},
                     {"failed_flights", r.best_score.failed_flights}};
+  const auto optional = [](const std::optional<double>& v) { return v ? nlohmann::json(*v) : nlohmann::json(); };
+  (*doc)["best"]["margins"] = {{"gain_margin_db", optional(r.best_score.gain_margin_db)},
+                               {"phase_margin_deg", optional(r.best_score.phase_margin_deg)},
+                               {"delay_margin_s", optional(r.best_score.delay_margin_s)},
+                               {"shortfall", r.best_score.margin_shortfall}};
   (*doc)["start"] = {{"objective", r.start_score.objective},
                      {"mean", r.start_score.mean},
                      {"tail", r.start_score.tail}};

@@ -214,6 +214,7 @@ io::EstimatorReadContext RtkContext() {
   io::EstimatorReadContext context;
   context.sensors.profile = "rtk";
   context.sensors.settings = RtkSensorProfile();
+  context.sensors.datasheet = RtkSensorProfile();
   context.gravity_mps2 = Vehicle().gravity_mps2;
   return context;
 }

@@ -8,6 +8,8 @@
 #include <nlohmann/json.hpp>
 #include <ostream>
 #include <string>
+#include <utility>
+#include <variant>
 #include <vector>
 
 #include "helitrack/io/config_reader.hpp"
@@ -139,6 +141,29 @@ TEST(SensingScenario, CompareAndRobustnessFlyEveryControllerOnTheSameSensorNoise
     EXPECT_LT((RawGnssRms(nlohmann::json::parse(line)) - seed1[0]).norm(), tol) << line.substr(0, 40);
   }
   EXPECT_EQ(count, 4);  // 2 samples x 2 controllers
+}
+
+// The world and the filter apart: a `sensors.*` override changes the sensors flown, not what the filter assumes
+// (their datasheet, the profile's figures); an `estimator.*` key changes the assumption; how the sensors are
+// installed and clocked (the IMU rate) the filter is told.
+TEST(SensingScenario, ASensorsOverrideChangesTheWorldAndAnEstimatorOverrideTheAssumption) {
+  const auto filter_of = [](const std::vector<std::string>& overrides) {
+    const io::Scenario sc = io::LoadScenario(test::kRtkScenario, {overrides, ""});
+    return std::make_pair(sc.simulation.sensing.sensors, std::get<ErrorStateEkfSettings>(sc.estimator.settings));
+  };
+  const auto [datasheet_world, datasheet_filter] = filter_of({});
+  const auto [noisy_world, noisy_filter] = filter_of({"sensors.gnss.position_sigma_m=[0.05,0.05,0.09]",
+                                                      "sensors.imu.gyro_noise_density_radps_rthz=0.001"});
+  EXPECT_EQ(noisy_world.gnss.position_sigma_m, Vec3(0.05, 0.05, 0.09));
+  EXPECT_EQ(noisy_filter.gnss_position_sigma_m, datasheet_filter.gnss_position_sigma_m);
+  EXPECT_EQ(noisy_filter.gnss_position_sigma_m, datasheet_world.gnss.position_sigma_m);
+  EXPECT_EQ(noisy_filter.gyro_noise_density_radps_rthz, datasheet_filter.gyro_noise_density_radps_rthz);
+  const auto [told_world, told_filter] = filter_of({"estimator.gnss_position_sigma_m=[0.05,0.05,0.09]"});
+  EXPECT_EQ(told_filter.gnss_position_sigma_m, Vec3(0.05, 0.05, 0.09));
+  EXPECT_EQ(told_world.gnss.position_sigma_m, datasheet_world.gnss.position_sigma_m);
+  const auto [fast_world, fast_filter] = filter_of({"sensors.imu.rate_hz=500"});
+  EXPECT_DOUBLE_EQ(fast_filter.imu_period_s, 1.0 / 500.0);
+  (void)fast_world;
 }
 
 }  // namespace

@@ -532,7 +532,9 @@ TEST(TuneCli, AnInterruptAtAnyMomentExitsOneThirtyAndLeavesAFolderThatSaysWhatIt
     // was 0.05-0.3 s after start).
     for (const int delay_ms : {50, 100, 200, 300, 600}) {
       for (const int signal : {SIGINT, SIGTERM}) {
-        const fs::path out = dir.path() / ("t" + std::to_string(index++));
+        std::string name = "t";  // appended, not "t" + ...: GCC 12 warns falsely (-Wrestrict) on a literal + a temporary
+        name += std::to_string(index++);
+        const fs::path out = dir.path() / name;
         std::string command = writer;
         command += kCli;
         command += " tune --quiet --controller " + test::kPidController;
@@ -568,3 +570,65 @@ TEST(TuneCli, AnInterruptAtAnyMomentExitsOneThirtyAndLeavesAFolderThatSaysWhatIt
 
 }  // namespace
 }  // namespace helitrack
+
+namespace helitrack::tune {
+namespace {
+
+// Margin requirements (docs/margins.md): the tuned MPC + backstepping has 34.5 deg of phase margin on its tilt
+// loops at hover (the paper force model), the paper's 72 deg; against 45 deg the first falls short by
+// (45 - 34.5) / 45, the second not at all.
+TEST(TuneMargins, ACandidateBelowThePhaseMarginRequirementFallsShortByItsRelativeDeficit) {
+  const MarginRequirements requirements{0.0, 45.0, 0.0};
+  CandidateScore tuned, paper;
+  MeasureCandidateMargins(io::LoadScenario(test::kPaperScenario, {{}, test::kTunedController}), requirements, &tuned);
+  MeasureCandidateMargins(io::LoadScenario(test::kPaperScenario, {{}, test::kPaperController}), requirements, &paper);
+  ASSERT_TRUE(tuned.phase_margin_deg && paper.phase_margin_deg);
+  EXPECT_NEAR(*tuned.phase_margin_deg, 34.5, 2.0);
+  EXPECT_GT(*paper.phase_margin_deg, 60.0);
+  EXPECT_NEAR(tuned.margin_shortfall, (45.0 - *tuned.phase_margin_deg) / 45.0, 1e-12);
+  EXPECT_EQ(paper.margin_shortfall, 0.0);
+  // A gain-margin requirement reads the smaller of up and down: the tilt loops' gain reduction (about 6 dB).
+  CandidateScore gm;
+  MeasureCandidateMargins(io::LoadScenario(test::kPaperScenario, {{}, test::kTunedController}),
+                          MarginRequirements{12.0, 0.0, 0.0}, &gm);
+  ASSERT_TRUE(gm.gain_margin_db.has_value());
+  EXPECT_NEAR(*gm.gain_margin_db, 6.3, 1.5);
+  EXPECT_NEAR(gm.margin_shortfall, (12.0 - *gm.gain_margin_db) / 12.0, 1e-12);
+}
+
+// Enforced on every candidate: the objective carries failure x shortfall, and history.csv records the margins.
+TEST(TuneMargins, TheTunerAddsTheShortfallToEveryCandidatesObjectiveAndRecordsTheMargins) {
+  const test::ScratchDir dir("tune_margins");
+  const fs::path out = dir.path() / "t";
+  const test::CommandResult r = test::RunCommand(
+      test::kCli + " tune --quiet --controller " + test::kTunedController + " --scenarios " + test::kPaperScenario +
+      " --set duration_s=16 --search outer.horizontal.input_weight=1:200:log --budget 3 --jobs 1"
+      " --min-phase-margin-deg 45 --out " + out.string());
+  ASSERT_EQ(r.exit_code, 0) << r.output;
+  std::istringstream history(test::ReadFile(out / "history.csv"));
+  std::string header;
+  std::getline(history, header);
+  EXPECT_NE(header.find(",gain_margin_db,phase_margin_deg,delay_margin_s,margin_shortfall"), std::string::npos);
+  std::string line;
+  int rows = 0;
+  while (std::getline(history, line)) {
+    std::vector<std::string> cells;
+    std::stringstream ss(line);
+    for (std::string cell; std::getline(ss, cell, ',');) cells.push_back(cell);
+    ASSERT_GE(cells.size(), 13u) << line;
+    const double objective = std::stod(cells[3]), mean = std::stod(cells[4]), tail = std::stod(cells[5]);
+    const double shortfall = std::stod(cells.back());
+    EXPECT_NEAR(objective, mean + tail + 100.0 * shortfall, 1e-9) << line;
+    if (rows == 0) {
+      EXPECT_GT(shortfall, 0.1) << "the tuned controller's start is below 45 deg";
+    }
+    ++rows;
+  }
+  EXPECT_EQ(rows, 3);
+  const nlohmann::json doc = nlohmann::json::parse(test::ReadFile(out / "tune.json"));
+  EXPECT_EQ(doc["problem"]["margin_requirements"]["min_phase_margin_deg"].get<double>(), 45.0);
+  EXPECT_TRUE(doc["best"]["margins"]["phase_margin_deg"].is_number());
+}
+
+}  // namespace
+}  // namespace helitrack::tune

@@ -28,8 +28,14 @@ struct SensingSettings {
   [[nodiscard]] bool Active() const { return static_cast<bool>(make_estimator); }
 };
 
-/// The filter's settings that describe the sensors, copied from them (the filter knows its sensors' datasheets);
-/// the fusion horizon covers the GNSS latency plus one IMU period.
+/// The filter's settings that describe the sensors. What it assumes of them comes from `datasheet` (the noise
+/// densities, bias walks and turn-on sigmas, the clip ranges, the GNSS accuracy, the magnetometer's noise and the
+/// field, the yaw and baro noise): the figures a filter is configured with, not the truth of one unit. What it is
+/// told of how they are installed and clocked comes from the `installed` (flown) sensors: the IMU's rate and lever
+/// arm, which heading sensor there is, and the GNSS latency its fusion horizon covers (plus one IMU period).
+ErrorStateEkfSettings EkfSettingsFromSensors(const SensorSettings& datasheet, const SensorSettings& installed,
+                                             double gravity_mps2);
+/// The same for a filter told its sensors exactly (datasheet = installed).
 ErrorStateEkfSettings EkfSettingsFromSensors(const SensorSettings& sensors, double gravity_mps2);
 
 /// One-line message naming the first invalid sensor key ("sensors.*"), or nothing (ValidateSensorSettings). The

@@ -55,6 +55,20 @@ struct ObjectiveWeights {
 void SetWeight(const std::string& assignment, ObjectiveWeights* weights);
 nlohmann::json WeightsToJson(const ObjectiveWeights& weights);
 
+/// Stability margins every candidate must have (docs/margins.md, MIL-F-9490D asks 6 dB and 45 deg): measured at
+/// hover trim of the first training scenario (nominal vehicle, the candidate's settings) on the four actuator loop
+/// breaks, the worst of them. 0: no requirement. A candidate below one scores its objective plus `failure` times the
+/// largest relative shortfall (a 10 % shortfall adds a tenth of a failed flight's score), so the search is pushed
+/// back into the feasible set without a cliff.
+struct MarginRequirements {
+  double min_gain_margin_db = 0.0;    ///< on the smaller of the upward and the (negated) downward gain margin
+  double min_phase_margin_deg = 0.0;
+  double min_delay_margin_s = 0.0;
+  [[nodiscard]] bool Any() const {
+    return min_gain_margin_db > 0.0 || min_phase_margin_deg > 0.0 || min_delay_margin_s > 0.0;
+  }
+};
+
 struct TuneSettings {
   std::string controller_file;               ///< the base controller: its file is the template of tuned.yaml
   std::string reference_file;                ///< the normaliser (empty: the base controller)
@@ -67,6 +81,7 @@ struct TuneSettings {
   std::vector<std::string> overrides;        ///< KEY=VALUE applied to every scenario (before the candidate)
   ObjectiveWeights weights;
   double global_fraction = 0.6;
+  MarginRequirements margins;
 };
 
 class TunePlan;
@@ -85,7 +100,16 @@ struct CandidateScore {
   double tail = 0.0;
   int failed_flights = 0;
   std::string rejected;  ///< why the controller refused the candidate's settings (scored as a failure)
+  /// With margin requirements: the worst measured margins of the four actuator loops (none: no crossover) and the
+  /// largest relative shortfall (0: all met).
+  std::optional<double> gain_margin_db, phase_margin_deg, delay_margin_s;
+  double margin_shortfall = 0.0;
 };
+
+/// The worst margins of the four actuator loops of `scenario` at hover trim (analysis::MeasureLoopBreak with a
+/// 60 s chirp from 0.05 to 20 Hz) and the shortfall against `requirements`, into `score`.
+void MeasureCandidateMargins(const io::Scenario& scenario, const MarginRequirements& requirements,
+                             CandidateScore* score);
 
 /// The resolved tuning problem: scenarios, samples and parameters checked, nothing flown.
 class TunePlan {

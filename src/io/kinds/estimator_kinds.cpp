@@ -18,8 +18,10 @@ std::unique_ptr<StateEstimator> MakePerfect(const PerfectEstimatorSettings&) {
 // ---- ekf: the error-state extended Kalman filter (docs/sensing.md) ---------------------------------------------
 
 void ReadEkf(ConfigReader& r, const EstimatorReadContext& context, ErrorStateEkfSettings* f) {
-  // The filter knows its sensors' datasheets: their figures are the defaults, any key overrides them.
-  *f = EkfSettingsFromSensors(context.sensors.settings, context.gravity_mps2);
+  // The world and the filter apart: the filter assumes its sensors' datasheet (the profile's figures), whatever
+  // `sensors.*` makes the world; `estimator.*` keys override what it assumes. It is told how they are installed and
+  // clocked (IMU rate and lever arm, heading sensor, GNSS latency) from the sensors flown.
+  *f = EkfSettingsFromSensors(context.sensors.datasheet, context.sensors.settings, context.gravity_mps2);
   r.ReadFields(ErrorStateEkfScalarFields(), f);
   r.Read("gnss_position_sigma_m", &f->gnss_position_sigma_m);
   r.Read("gnss_velocity_sigma_mps", &f->gnss_velocity_sigma_mps);

@@ -68,6 +68,7 @@ SensorsConfig ReadSensors(ConfigReader r, double plant_step_s) {
   c.profile = profile.name;
   SensorSettings& s = c.settings;
   s = profile.numbers();
+  c.datasheet = s;
   int seed = static_cast<int>(s.seed);
   r.Read("seed", &seed);
   if (seed < 0) throw ConfigError(FieldError(r.Path("seed"), "non-negative", seed));

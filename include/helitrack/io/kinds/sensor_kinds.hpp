@@ -25,7 +25,8 @@ const NameTable<SensorProfile>& SensorProfiles();
 /// A `sensors:` section as read: the profile it named and the numbers flown (the profile's, with the keys beside it).
 struct SensorsConfig {
   std::string profile = "perfect";
-  SensorSettings settings;
+  SensorSettings settings;   ///< the world: what flies (the profile's numbers with the keys beside it)
+  SensorSettings datasheet;  ///< the profile's numbers alone: what a filter assumes unless told otherwise
   /// The profile's row (SensorProfiles()).
   const SensorProfile& Profile() const;
 };
