@@ -33,23 +33,30 @@ namespace fs = std::filesystem;
 
 volatile std::sig_atomic_t g_stop_signal = 0;
 extern "C" void OnStopSignal(int signal) { g_stop_signal = signal; }
+bool g_catching = false;
 
 }  // namespace
 
+void CatchStopSignals() {
+  if (g_catching) return;  // once: a signal caught since main() is kept
+  g_catching = true;
+  std::signal(SIGINT, OnStopSignal);
+  std::signal(SIGTERM, OnStopSignal);
+}
+
 int RunTune(const TuneCliOptions& o) {
-  // Ctrl-C and SIGTERM are caught from the start: at any moment they end the tuning with exit 130 and a folder that
-  // says what it holds (none yet, before the folder is made; an interrupted tuning with no evaluation yet; or the
-  // best so far).
-  g_stop_signal = 0;
-  const auto previous_int = std::signal(SIGINT, OnStopSignal);
-  const auto previous_term = std::signal(SIGTERM, OnStopSignal);
+  // Ctrl-C and SIGTERM are caught from the start of the program (main() calls CatchStopSignals for `tune`): at any
+  // moment they end the tuning with exit 130 and a folder that says what it holds (none yet, before the folder is
+  // made; an interrupted tuning with no evaluation yet; or the best so far).
+  CatchStopSignals();
   struct RestoreSignals {
-    decltype(previous_int) int_handler, term_handler;
     ~RestoreSignals() {
-      std::signal(SIGINT, int_handler);
-      std::signal(SIGTERM, term_handler);
+      std::signal(SIGINT, SIG_DFL);
+      std::signal(SIGTERM, SIG_DFL);
+      g_catching = false;
+      g_stop_signal = 0;
     }
-  } restore{previous_int, previous_term};
+  } restore;
   tune::TuneSettings s = o.study;
   for (const std::string& w : o.weights) tune::SetWeight(w, &s.weights);
 #ifdef HELITRACK_HAVE_MPI

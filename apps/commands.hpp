@@ -90,6 +90,9 @@ struct AnalyzeCliOptions {
 };
 
 int RunAnalyze(const AnalyzeCliOptions& options);
+/// Catches SIGINT and SIGTERM from now on for `tune`, which ends cleanly on them (exit 130, its folder whole);
+/// main() calls it before anything else when the command is tune, so no moment of the run is left uncaught.
+void CatchStopSignals();
 int RunTrim(const TrimCliOptions& options);
 int RunTune(const TuneCliOptions& options);
 int RunSuite(const SuiteCliOptions& options);

@@ -362,6 +362,21 @@ void WaitForHistoryLines(const fs::path& out, long lines, std::chrono::steady_cl
   }
 }
 
+// Whether process `pid` catches SIGINT and SIGTERM (its SigCgt mask in /proc), polled until `deadline`.
+bool WaitUntilCatching(pid_t pid, std::chrono::steady_clock::time_point deadline) {
+  const unsigned long long wanted = (1ull << (SIGINT - 1)) | (1ull << (SIGTERM - 1));
+  while (std::chrono::steady_clock::now() < deadline) {
+    std::ifstream status("/proc/" + std::to_string(pid) + "/status");
+    for (std::string line; std::getline(status, line);) {
+      if (line.rfind("SigCgt:", 0) != 0) continue;
+      const unsigned long long mask = std::stoull(line.substr(7), nullptr, 16);
+      if ((mask & wanted) == wanted) return true;
+    }
+    std::this_thread::sleep_for(std::chrono::microseconds(200));
+  }
+  return false;
+}
+
 TEST(TuneCli, BadSearchesAndBudgetsAreExitTwoNamingTheKeyAndWriteNothing) {
   const test::ScratchDir dir("tune_bad");
   const fs::path out = dir.path() / "t";
@@ -528,9 +543,11 @@ TEST(TuneCli, AnInterruptAtAnyMomentExitsOneThirtyAndLeavesAFolderThatSaysWhatIt
   const test::ScratchDir dir("tune_interrupt_any");
   int index = 0;
   for (const char* writer : {"", "env HELITRACK_TEST_SLOW_WRITER_MS=20 "}) {
-    // From 50 ms on: before that the signal can reach the shell or the program before main() (the window
-    // was 0.05-0.3 s after start).
-    for (const int delay_ms : {50, 100, 200, 300, 600}) {
+    // Measured from the moment the program catches the signals (its SigCgt in /proc shows SIGINT and SIGTERM:
+    // main() installs them before anything else), so that a slow start (the sanitizer build's) is not a moment
+    // of the tuning: 0 ms is the option parsing, later ones the plan, the folder, the reference's flights and the
+    // first evaluations (the window was 0.05-0.3 s after start).
+    for (const int delay_ms : {0, 20, 50, 100, 200, 300, 600}) {
       for (const int signal : {SIGINT, SIGTERM}) {
         std::string name = "t";  // appended, not "t" + ...: GCC 12 warns falsely (-Wrestrict) on a literal + a temporary
         name += std::to_string(index++);
@@ -544,6 +561,7 @@ TEST(TuneCli, AnInterruptAtAnyMomentExitsOneThirtyAndLeavesAFolderThatSaysWhatIt
         command += out.string();
         const pid_t pid = StartInBackground(command);
         ASSERT_GE(pid, 0);
+        ASSERT_TRUE(WaitUntilCatching(pid, std::chrono::steady_clock::now() + std::chrono::seconds(30)));
         std::this_thread::sleep_for(std::chrono::milliseconds(delay_ms));
         kill(pid, signal);
         int status = 0;
