@@ -290,7 +290,7 @@ MUTANTS = [
      "  if (oldest.time_s > time_s + 5e-7) return false;", "GnssSensor.*:Sensing*:ErrorStateEkf.*",
      "a GNSS solution arrives after its latency"),
     ("ekf-gate-never-rejects", "src/estimation/error_state_ekf.cpp", "  if (!(*nis <= gate)) return false;",
-     "  if (!(*nis <= 1e300)) return false;", "ErrorStateEkf.*:Sensing*", "a gate that never rejects"),
+     "  if (!(*nis <= gate + 1e300)) return false;", "ErrorStateEkf.*:Sensing*", "a gate that never rejects"),
     # --- trajectories -------------------------------------------------------------------------------------------
     ("lemniscate-v-rate", "src/control/trajectories/lemniscate.cpp", "  const Vec2 v(a * w * c1, a * w * c2);",
      "  const Vec2 v(a * w * c1, 0.5 * a * w * c2);", "Trajector*", "the lemniscate's velocity is its position's derivative"),
@@ -324,7 +324,7 @@ MUTANTS = [
      "    records[(outcome.record.index + 1) % records.size()] = std::move(outcome.record);",
      "Robustness*:StudyRunner*:Study*", "a flight's record lands at its own index"),
     ("mpi-delivered-twice", "src/mpi/mpi_runner.cpp", "    on_done(std::move(outcome));\n    ++done;",
-     "    on_done(FlightOutcome(outcome));\n    on_done(std::move(outcome));\n    ++done;", "Mpi*:Robustness*",
+     "    on_done(FlightOutcome(outcome));\n    on_done(std::move(outcome));\n    ++done;", "mpi_study_identity",
      "a rank's result merged once"),
     ("unique-name-collides", "src/study/runner.cpp", "  for (int k = 2; used->count(name); ++k) name = stem + \"_\" + std::to_string(k);",
      "  for (int k = 2; used->count(name) && k < 2; ++k) name = stem + \"_\" + std::to_string(k);",
@@ -440,6 +440,20 @@ def run_pytest(copy_dir, build_dir, keyword, timeout):
     return r.returncode == 0, failed
 
 
+def run_ctest(copy_dir, build_dir, name, timeout):
+    """One ctest of the copy's build by name (the MPI runner's mutants: its tests run under mpirun, not in the unit
+    binary)."""
+    try:
+        r = subprocess.run(["ctest", "--test-dir", build_dir, "-R", name, "--output-on-failure"], cwd=copy_dir,
+                           capture_output=True, text=True, timeout=timeout)
+    except subprocess.TimeoutExpired:
+        return False, ["(timeout)"]
+    ran = re.search(r"(\d+) tests? failed out of (\d+)", r.stdout)
+    if ran and int(ran.group(2)) == 0:
+        return True, []
+    return r.returncode == 0, [] if r.returncode == 0 else [name]
+
+
 def main(argv):
     parser = argparse.ArgumentParser(description=__doc__, formatter_class=argparse.RawDescriptionHelpFormatter)
     parser.add_argument("--work", default=os.path.join(SOURCE_DIR, "build-mutation"),
@@ -503,10 +517,13 @@ def main(argv):
                     entry["status"], entry["detail"] = "no-build", output[-600:]
                 else:
                     # A binding's mutant is for the Python suite (its hint a pytest -k); the rest for the unit suite.
-                    runner = run_pytest if path.startswith("python/") else run_tests
-                    passed, failed = runner(copy_dir, build_dir, hint, args.timeout)
-                    if passed:
-                        passed, failed = runner(copy_dir, build_dir, "", args.timeout)
+                    if path.startswith("src/mpi/"):  # hint: the ctest's name
+                        passed, failed = run_ctest(copy_dir, build_dir, hint, args.timeout)
+                    else:
+                        runner = run_pytest if path.startswith("python/") else run_tests
+                        passed, failed = runner(copy_dir, build_dir, hint, args.timeout)
+                        if passed:
+                            passed, failed = runner(copy_dir, build_dir, "", args.timeout)
                     entry["status"] = "survived" if passed else "killed"
                     entry["killed_by"] = failed
             finally:

@@ -36,6 +36,17 @@ def test_robustness_is_reproducible_and_its_nominal_sample_is_the_nominal_flight
     assert median == helitrack.simulate(helitrack.load_scenario(str(PAPER), SHORT)).metrics["rms_pos_error_last10s_m"]
 
 
+def test_robustness_from_python_is_the_clis_study_for_the_same_seed(tmp_path, cli):
+    import subprocess
+    study = helitrack.robustness(str(PAPER), scales=["vehicle.mass_kg=0.9:1.1"], samples=2, seed=11,
+                                 overrides={"duration_s": 12.0}, out_dir=str(tmp_path / "py"), jobs=1)
+    r = subprocess.run([cli, "robustness", str(PAPER), "--scale", "vehicle.mass_kg=0.9:1.1", "--samples", "2",
+                        "--seed", "11", "--set", "duration_s=12", "--quiet", "--jobs", "1", "--out",
+                        str(tmp_path / "cli")], capture_output=True, text=True)
+    assert r.returncode == 0, r.stderr
+    assert study["csv"] == (tmp_path / "cli" / "robustness.csv").read_text()
+
+
 def test_studies_reject_bad_input_with_config_error(tmp_path):
     with pytest.raises(helitrack.ConfigError, match="mass_kgg"):
         helitrack.robustness(str(PAPER), scales=["vehicle.mass_kgg=0.9:1.1"], samples=2, out_dir=str(tmp_path / "r"))

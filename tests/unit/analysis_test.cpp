@@ -202,8 +202,13 @@ TEST(Excitation, TheLogChirpHoldsThenSweepsFromStartToStopWithinItsFades) {
   double peak = 0.0;
   for (double t = 3.0; t < 27.0; t += 1e-3) peak = std::max(peak, std::abs(chirp(t)));
   EXPECT_NEAR(peak, 0.2, 1e-3);
-  // The phase is continuous at the end of the hold: no step in the value there.
-  EXPECT_NEAR(chirp(7.0 - 1e-7), chirp(7.0 + 1e-7), 1e-6);
+  // The phase is continuous at the end of the hold: no step in the value there (a hold of 3.3 cycles, so that a
+  // phase restarted at zero would show).
+  LogChirpSettings odd = s;
+  odd.hold_s = 6.6;
+  const LogChirp held(odd);
+  ASSERT_GT(std::abs(held(3.0 + 6.6)), 0.1);
+  EXPECT_NEAR(held(3.0 + 6.6 - 1e-7), held(3.0 + 6.6 + 1e-7), 1e-5);
   s.stop_frequency_hz = 0.4;
   EXPECT_TRUE(ValidateLogChirp(s).has_value());
 }

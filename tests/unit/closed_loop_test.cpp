@@ -322,6 +322,22 @@ TEST(ClosedLoop, AGyroOffsetFromThePadIsEstimatedAsAGyroBias) {
   EXPECT_LT(shift.head<2>().norm(), 1e-4);
 }
 
+// The IMU reads the acceleration under the input the rotor receives (after the delay and the effectiveness), not
+// the command: with 20 % less main-rotor authority the filter, fed that IMU, still tracks the truth to centimetres.
+TEST(ClosedLoop, TheImuReadsTheAccelerationOfTheInputTheRotorReceives) {
+  const io::Scenario sc =
+      Load(test::kRtkScenario, {"duration_s=4", "wind.gust.enabled=false", "plant.actuator_effectiveness=[0.8,1,1,1]",
+                                "plant.actuator_delay_s=0.02"});
+  io::ScenarioFlight flight(sc);
+  double worst = 0.0;
+  flight.loop().Subscribe([&](const SimulationSample& s) {
+    if (s.time_s > 0.5) worst = std::max(worst, (s.estimate.measurement.position_ned_m - s.state.position_ned_m).norm());
+  });
+  flight.loop().Run();
+  ASSERT_FALSE(flight.loop().failed()) << flight.loop().failure_reason();
+  EXPECT_LT(worst, 0.05);
+}
+
 TEST(ClosedLoop, AnInjectionItCannotHonourIsRefusedAndNothingIsAdded) {
   const io::Scenario sc = Load(test::kPaperScenario, {"duration_s=0.1"});
   io::ScenarioFlight flight(sc);

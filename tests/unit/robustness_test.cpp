@@ -9,6 +9,7 @@
 #include <map>
 #include <nlohmann/json.hpp>
 #include <sstream>
+#include <set>
 #include <string>
 #include <vector>
 
@@ -82,6 +83,15 @@ TEST(RobustnessCli, SameSeedGivesTheSameStudyAndEveryControllerFliesTheSameSampl
   const nlohmann::json summary = nlohmann::json::parse(std::ifstream(dir.path() / "a" / "robustness.json"));
   EXPECT_EQ(summary["seed"], 7);
   EXPECT_EQ(summary["controllers"].size(), 2u);
+  // The journal, what a resumed study trusts: every flight flown once, one line each (docs/scale.md).
+  std::ifstream journal(dir.path() / "a" / "flights.jsonl");
+  std::set<std::size_t> flights;
+  std::size_t lines = 0;
+  for (std::string line; std::getline(journal, line); ++lines)
+    flights.insert(nlohmann::json::parse(line)["flight"].get<std::size_t>());
+  EXPECT_EQ(lines, 6u);
+  EXPECT_EQ(flights.size(), 6u);
+  EXPECT_EQ(*flights.rbegin(), 5u);
 }
 
 TEST(RobustnessCli, UnitFactorsReproduceTheNominalRun) {

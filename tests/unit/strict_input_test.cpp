@@ -59,6 +59,8 @@ const BadInputCase kBadInputs[] = {
     {"not_utf8_nested_value", "trajectory:\n  type: \xc3\x28\n", "",
      "'FILE' line 2: the value of 'trajectory.type' is not UTF-8 text"},
     {"not_utf8_key", "na\xedme: x\n", "", "'FILE' line 1: a key is not UTF-8 text"},
+    {"not_utf8_lead_as_continuation", "name: pa\xc3\xc3per\n", "", "'FILE' line 1: the value of 'name' is not UTF-8"},
+    {"utf8_accepted", "name: pa\xc3\xa9per\nduration_s: [1]\n", "", "duration_s must be a number"},
     {"not_utf8_set_value", "", "--set 'name=pa\xffper'", "error: --set name: the value is not UTF-8 text"},
     {"list_for_number", "duration_s: [1, 2]\n", "", "duration_s must be a number, got a list"},
     {"map_for_number", "duration_s: {a: 1}\n", "", "duration_s must be a number, got a map"},
