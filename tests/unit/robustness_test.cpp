@@ -90,7 +90,7 @@ TEST(RobustnessCli, SameSeedGivesTheSameStudyAndEveryControllerFliesTheSameSampl
   for (std::string line; std::getline(journal, line); ++lines)
     flights.insert(nlohmann::json::parse(line)["flight"].get<std::size_t>());
   EXPECT_EQ(lines, 6u);
-  EXPECT_EQ(flights.size(), 6u);
+  ASSERT_EQ(flights.size(), 6u);
   EXPECT_EQ(*flights.rbegin(), 5u);
 }
 
