@@ -5,6 +5,7 @@
 #include <filesystem>
 #include <functional>
 #include <memory>
+#include <optional>
 #include <string>
 #include <utility>
 #include <variant>
@@ -231,7 +232,7 @@ std::vector<std::string> ColumnNames() {
   return names;
 }
 
-RunResult Fly(const ScenarioHandle& handle, TrackingController* custom) {
+RunResult Fly(const ScenarioHandle& handle, TrackingController* custom, const py::object& on_sample, long every) {
   // A copy: while the GIL is released, another thread or the Python controller itself may change the scenario.
   const io::Scenario sc = handle.scenario();
   if (custom != nullptr) {
@@ -243,13 +244,36 @@ RunResult Fly(const ScenarioHandle& handle, TrackingController* custom) {
                                        period));
     }
   }
+  if (every < 1) throw py::value_error("every must be at least 1, got " + std::to_string(every));
+  // A Python sink of the closed loop: every `every`-th logged sample as a dict of the timeseries columns, called
+  // with the GIL taken back; the first exception it raises is raised after the flight (later calls are skipped).
+  SimulateOptions sinks;
+  std::optional<py::error_already_set> sink_error;
+  long count = 0;
+  if (!on_sample.is_none()) {
+    sinks.on_sample = [&](const SimulationSample& sample) {
+      if (count++ % every != 0) return;
+      py::gil_scoped_acquire gil;
+      if (sink_error) return;
+      try {
+        py::dict row;
+        for (const auto& column : Columns()) row[column.name] = column.value(sample);
+        row["saturated"] = sample.output.saturated;
+        row["status"] = std::string(ToString(sample.output.status));
+        on_sample(row);
+      } catch (py::error_already_set& e) {
+        sink_error.emplace(std::move(e));
+      }
+    };
+  }
   RunResult run;
   {
     py::gil_scoped_release release;  // a Python controller takes it back at each step
     io::ScenarioFlightOptions options;
     options.controller = custom;
-    run.result = io::FlyScenario(sc, SimulateOptions{}, options);
+    run.result = io::FlyScenario(sc, sinks, options);
   }
+  if (sink_error) throw std::move(*sink_error);
   if (custom != nullptr) RethrowControllerError(*custom);
   run.metrics = ComputeMetrics(sc.vehicle, sc.simulation, run.result);
   run.summary = io::MakeSummary(sc.resolved, run.metrics, run.result);
@@ -432,15 +456,19 @@ void BindFlight(py::module_& m) {
 
   m.def(
       "simulate",
-      [](const ScenarioHandle& scenario, TrackingController* controller, bool allow_large_work) {
+      [](const ScenarioHandle& scenario, TrackingController* controller, bool allow_large_work,
+         const py::object& on_sample, long every) {
         if (!allow_large_work) io::CheckWorkLimits(scenario.scenario(), io::kAllowLargeWorkArgument);
-        return Fly(scenario, controller);
+        return Fly(scenario, controller, on_sample, every);
       },
       py::arg("scenario"), py::arg("controller") = nullptr, py::arg("allow_large_work") = false,
+      py::arg("on_sample") = py::none(), py::arg("every") = 1,
       "Flies the scenario's closed loop (RK4 plant, the controller at its own period, zero-order holds), as\n"
       "`helitrack run` does, with the GIL released. controller: a TrackingController (e.g. a Python subclass)\n"
       "instead of the scenario's; its period must be an integer multiple of plant.step_s. Beyond the CLI's work\n"
-      "limits (README; duration_s / plant.step_s <= 5e7 ...) it raises ConfigError unless allow_large_work.");
+      "limits (README; duration_s / plant.step_s <= 5e7 ...) it raises ConfigError unless allow_large_work.\n"
+      "on_sample: a callable given every `every`-th sample as it is flown, a dict of the timeseries columns (a sink\n"
+      "of the closed loop, docs/closed-loop.md); an exception it raises is raised after the flight.");
 }
 
 // The studies, each as its command does: compare, robustness, suite, tune.

@@ -133,3 +133,22 @@ def test_the_studies_refuse_work_beyond_the_limits(tmp_path):
         helitrack.tune(CONTROLLERS[1], ["position_p[0]=0.5:2"], [str(PAPER)], budget=4, overrides=huge,
                        out_dir=str(tmp_path / "t"))
     assert list(tmp_path.iterdir()) == []
+
+
+def test_a_python_sink_sees_every_nth_sample_of_the_flight_as_it_is_flown():
+    scenario = helitrack.load_scenario(str(PAPER), {"duration_s": 1.0})
+    rows = []
+    result = helitrack.simulate(scenario, on_sample=rows.append, every=10)
+    times = result["t_s"]
+    assert len(rows) == (len(times) + 9) // 10
+    for k, row in enumerate(rows):
+        assert row["t_s"] == times[10 * k] and row["x_m"] == result["x_m"][10 * k]
+        assert set(row) >= {"t_s", "x_m", "T_M_N", "pos_error_m", "saturated", "status"}
+
+    def failing(row):
+        raise ValueError("stop here")
+
+    with pytest.raises(ValueError, match="stop here"):
+        helitrack.simulate(scenario, on_sample=failing)
+    with pytest.raises(ValueError, match="every"):
+        helitrack.simulate(scenario, on_sample=rows.append, every=0)
