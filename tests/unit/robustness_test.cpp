@@ -15,6 +15,7 @@
 
 #include "helitrack/control/outer_loop_mpc.hpp"
 #include "helitrack/control/prediction_model.hpp"
+#include "helitrack/io/range_option.hpp"
 #include "test_util.hpp"
 
 namespace helitrack {
@@ -129,6 +130,17 @@ TEST(RobustnessCli, TheControllerKeepsTheNominalVehicle) {
                                             ["rms_pos_error_last10s_m"]
                                                 .get<double>();
   EXPECT_GT(study, 2.0 * known) << "model error must show: study " << study << " m, known mass " << known << " m";
+  // With the world and the design apart in the scenario (`design_vehicle:` the nominal file), `run` flies the
+  // study's flight exactly: the heavier world, the controller designed on the nominal vehicle.
+  ASSERT_EQ(test::RunCommand(kCli + " run " + kPaperScenario + " --quiet --set vehicle.mass_kg=" +
+                             io::FormatExactNumber(8.2 * 1.2) + " --set design_vehicle.file=vehicles/xcell60.yaml" +
+                             " --out " + (dir.path() / "apart").string())
+                .exit_code,
+            0);
+  const double apart = nlohmann::json::parse(std::ifstream(dir.path() / "apart" / "summary.json"))["metrics"]
+                                            ["rms_pos_error_last10s_m"]
+                                                .get<double>();
+  EXPECT_DOUBLE_EQ(apart, study);
 }
 
 // An analytic oracle for the model-error path: the paper's height MPC is a proportional-derivative law
