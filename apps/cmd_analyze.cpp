@@ -110,9 +110,11 @@ int RunAnalyze(const AnalyzeCliOptions& o) {
       analysis::StabilityTest kick = test;
       kick.kick_point = point;
       kick.kick = DefaultMagnitude(point);
+      const auto alone = analysis::DelayAtInstability(flight, kick, o.max_delay_s, channel);
       const auto up = analysis::EffectivenessAtInstability(flight, kick, channel, true, o.max_factor);
       const auto down = analysis::EffectivenessAtInstability(flight, kick, channel, false, o.max_factor);
       gains[std::string(InjectionPointName(point))] = {
+          {"delay_at_instability_s", alone ? nlohmann::json(*alone) : nlohmann::json()},
           {"factor_up", up ? nlohmann::json(*up) : nlohmann::json()},
           {"factor_down", down ? nlohmann::json(*down) : nlohmann::json()},
           {"gain_margin_up_db", up ? nlohmann::json(20.0 * std::log10(*up)) : nlohmann::json()},

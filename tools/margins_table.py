@@ -39,10 +39,12 @@ def main():
                              fmt(m.get("gain_margin_up_db"), ".1f"), fmt(gains.get("gain_margin_up_db"), ".1f"),
                              fmt(m.get("gain_margin_down_db"), ".1f"), fmt(gains.get("gain_margin_down_db"), ".1f"),
                              fmt(m.get("phase_margin_deg"), ".1f"), fmt(m.get("crossover_hz"), ".2f"),
-                             fmt(m.get("delay_margin_s"), ".4f"), fmt(bounds["delay_at_instability_s"], ".3f"),
+                             fmt(m.get("delay_margin_s"), ".4f"), fmt(gains.get("delay_at_instability_s"), ".3f"),
+                             fmt(bounds["delay_at_instability_s"], ".3f"),
                              fmt(m.get("disk_margin_alpha"), ".2f"), fmt(m.get("disk_phase_deg"), ".0f")])
     header = ["controller", "force model", "loop", "GM up dB", "(nonlinear)", "GM down dB", "(nonlinear)",
-              "PM deg", "at Hz", "DM s", "(nonlinear, all channels)", "disk alpha", "disk +-deg"]
+              "PM deg", "at Hz", "DM s", "(nonlinear, this channel)", "(nonlinear, all channels)", "disk alpha",
+              "disk +-deg"]
     print("| " + " | ".join(header) + " |")
     print("|" + "---|" * len(header))
     for r in rows:

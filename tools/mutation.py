@@ -230,9 +230,9 @@ MUTANTS = [
      "    return kExitRunFailed;", "RunCli.*:BadScenario*:CompareCli.*:TrimCli.*", "bad input exits 2"),
     # --- the closed loop (sim/closed_loop) -------------------------------------------------------------------------
     ("loop-delay-one-more", "src/sim/closed_loop.cpp",
-     "delay_line_.resize(static_cast<std::size_t>(delay_steps_));",
-     "delay_line_.resize(static_cast<std::size_t>(delay_steps_ + 1));", "ClosedLoop.*",
-     "the transport delay delays by exactly its steps (off by one in the ring)"),
+     "      out[c] = delay_line_[(delay_next_ + size - static_cast<std::size_t>(channel_delay_steps_[c])) % size][c];",
+     "      out[c] = delay_line_[(delay_next_ + size - 1 - static_cast<std::size_t>(channel_delay_steps_[c])) % size][c];",
+     "ClosedLoop.*", "the transport delay delays by exactly its steps (off by one in the ring)"),
     ("loop-effectiveness-dropped", "src/sim/closed_loop.cpp",
      "  applied_ = RotorInputsFromVector(settings_.actuators.effectiveness.cwiseProduct(RotorInputsAsVector(delayed)));",
      "  applied_ = delayed;", "ClosedLoop.*", "the effectiveness scales each channel"),

@@ -137,11 +137,14 @@ bool FlightIsStable(const io::Scenario& scenario, const StabilityTest& test) {
   return late < test.quiet_radps || late < mid;
 }
 
-std::optional<double> DelayAtInstability(const io::Scenario& scenario, const StabilityTest& test, double max_delay_s) {
+std::optional<double> DelayAtInstability(const io::Scenario& scenario, const StabilityTest& test, double max_delay_s,
+                                         int channel) {
+  if (channel > 3) throw std::invalid_argument("delay: channel must be 0 to 3, or negative for all");
   const double h = scenario.simulation.plant_step_s;
   const auto stable_at = [&](long steps) {
     io::Scenario s = scenario;
-    s.simulation.actuators.delay_s = static_cast<double>(steps) * h;
+    (channel < 0 ? s.simulation.actuators.delay_s : s.simulation.actuators.channel_delay_s[channel]) =
+        static_cast<double>(steps) * h;
     return FlightIsStable(s, test);
   };
   long lo = 0, hi = std::lround(max_delay_s / h);

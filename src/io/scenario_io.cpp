@@ -44,6 +44,7 @@ const std::vector<std::pair<std::string, std::string>> kSimulationFieldsInTheFil
     {"external_force_ned_n", "disturbance.force_ned_n"},
     {"actuators.delay_s", "plant.actuator_delay_s"},
     {"actuators.effectiveness", "plant.actuator_effectiveness"},
+    {"actuators.channel_delay_s", "plant.actuator_channel_delay_s"},
 };
 
 // A section that names a file: the file is the base, the section's other keys overlay it.
@@ -160,6 +161,7 @@ Scenario LoadScenarioFromRoot(YAML::Node root, const std::string& path, const fs
     pr.Read("fuselage_drag", &options.fuselage_drag);
     pr.Read("actuator_delay_s", &sc.simulation.actuators.delay_s);
     pr.Read("actuator_effectiveness", &sc.simulation.actuators.effectiveness);
+    pr.Read("actuator_channel_delay_s", &sc.simulation.actuators.channel_delay_s);
     ConfigReader dr = pr.Child("dynamics");
     dr.ReadFields(DynamicsScalarFields(), &options.dynamics);
     dr.Read("drag_area_m2", &options.dynamics.drag_area_m2);

@@ -90,8 +90,12 @@ ClosedLoop::ClosedLoop(const HelicopterParameters& world, const SimulationSettin
   plant_step_s_ = period_s_ / static_cast<double>(steps_per_sample_);
   samples_ = static_cast<long>(std::floor(settings.duration_s / period_s_ + 1e-9)) + 1;
   steps_per_turbulence_ = std::max(1L, std::lround(settings.turbulence.dryden.sample_time_s / plant_step_s_));
-  delay_steps_ = std::lround(settings.actuators.delay_s / plant_step_s_);
-  delay_line_.resize(static_cast<std::size_t>(delay_steps_));
+  for (int c = 0; c < 4; ++c) {
+    const double delay_s = settings.actuators.delay_s + settings.actuators.channel_delay_s[c];
+    channel_delay_steps_[c] = std::lround(delay_s / plant_step_s_);
+  }
+  if (channel_delay_steps_.maxCoeff() > 0)
+    delay_line_.resize(static_cast<std::size_t>(channel_delay_steps_.maxCoeff()) + 1);
   trim_inputs_ = SolveHoverTrim(world, settings.plant.force_model).inputs;
   // Sensors and estimator (docs/sensing.md): constructed only when active, so the perfect default is untouched.
   if (settings.sensing.Active()) sensing_.emplace(settings.sensing, settings.plant_step_s, world.gravity_mps2);
@@ -123,7 +127,7 @@ void ClosedLoop::Reset() {
   // Before the first command the vehicle is at the trim: what was commanded, and what the IMU sees acting.
   held_ = commanded_ = trim_inputs_;
   applied_ = last_applied_ = applied_trim;
-  std::fill(delay_line_.begin(), delay_line_.end(), trim_inputs_);
+  std::fill(delay_line_.begin(), delay_line_.end(), RotorInputsAsVector(trim_inputs_));
   delay_next_ = 0;
   last_sample_ = SimulationSample{};
   std::vector<double> step_times = std::move(result_.controller_step_us);
@@ -297,10 +301,14 @@ bool ClosedLoop::Step() {
     commanded_.tilt_lat_rad += Injected(P::kActuatorTiltLat, t);
   }
   RotorInputs delayed = commanded_;
-  if (delay_steps_ > 0) {
-    delayed = delay_line_[delay_next_];
-    delay_line_[delay_next_] = commanded_;
-    delay_next_ = (delay_next_ + 1) % delay_line_.size();
+  if (!delay_line_.empty()) {
+    const std::size_t size = delay_line_.size();
+    delay_line_[delay_next_] = RotorInputsAsVector(commanded_);
+    Vec4 out;
+    for (int c = 0; c < 4; ++c)  // the command written delay_steps(c) steps ago (the ring starts at the trim)
+      out[c] = delay_line_[(delay_next_ + size - static_cast<std::size_t>(channel_delay_steps_[c])) % size][c];
+    delayed = RotorInputsFromVector(out);
+    delay_next_ = (delay_next_ + 1) % size;
   }
   applied_ = RotorInputsFromVector(settings_.actuators.effectiveness.cwiseProduct(RotorInputsAsVector(delayed)));
 

@@ -22,6 +22,14 @@ std::optional<std::string> ValidateSimulationSettings(const SimulationSettings& 
       std::abs(s.actuators.delay_s / s.plant_step_s - std::round(s.actuators.delay_s / s.plant_step_s)) > 1e-6)
     return FieldError("actuators.delay_s", "a whole multiple of plant_step_s (" + FormatNumber(s.plant_step_s) + " s)",
                       s.actuators.delay_s);
+  for (int i = 0; i < 4; ++i) {
+    const double d = s.actuators.channel_delay_s[i];
+    if (!(std::isfinite(d) && d >= 0.0))
+      return FieldError(ElementName("actuators.channel_delay_s", i), "non-negative and finite", d);
+    if (d > 0.0 && std::abs(d / s.plant_step_s - std::round(d / s.plant_step_s)) > 1e-6)
+      return FieldError(ElementName("actuators.channel_delay_s", i),
+                        "a whole multiple of plant_step_s (" + FormatNumber(s.plant_step_s) + " s)", d);
+  }
   for (int i = 0; i < 4; ++i)
     if (!(std::isfinite(s.actuators.effectiveness[i]) && s.actuators.effectiveness[i] > 0.0))
       return FieldError(ElementName("actuators.effectiveness", i), "positive and finite", s.actuators.effectiveness[i]);

@@ -145,6 +145,27 @@ TEST(ClosedLoop, TheTransportDelayDelaysTheCommandsByExactlyItsSteps) {
   EXPECT_GT((commanded.back() - commanded.front()).norm(), 1e-3);
 }
 
+TEST(ClosedLoop, AChannelsOwnDelayDelaysThatChannelAlone) {
+  const io::Scenario sc =
+      Load(test::kFullWindScenario, {"duration_s=1", "plant.actuator_channel_delay_s=[0,0.003,0.005,0]"});
+  io::ScenarioFlight flight(sc);
+  ClosedLoop& loop = flight.loop();
+  ASSERT_EQ(loop.delay_steps(1), 3);
+  ASSERT_EQ(loop.delay_steps(2), 5);
+  ASSERT_EQ(loop.delay_steps(), 5);
+  const Vec4 trim = RotorInputsAsVector(SolveHoverTrim(sc.vehicle, sc.simulation.plant.force_model).inputs);
+  std::vector<Vec4> commanded, applied;
+  while (loop.Step() && !loop.finished()) {
+    commanded.push_back(RotorInputsAsVector(loop.commanded_inputs()));
+    applied.push_back(RotorInputsAsVector(loop.applied_inputs()));
+  }
+  const int steps[4] = {0, 3, 5, 0};
+  for (std::size_t j = 0; j < applied.size(); ++j)
+    for (int c = 0; c < 4; ++c)
+      ASSERT_EQ(applied[j][c], j < static_cast<std::size_t>(steps[c]) ? trim[c] : commanded[j - steps[c]][c])
+          << "step " << j << " channel " << c;
+}
+
 TEST(ClosedLoop, TheEffectivenessScalesEachChannelByExactlyItsFactor) {
   const io::Scenario sc = Load(test::kFullWindScenario, {"duration_s=0.5", "plant.actuator_effectiveness=[0.9,1,0.8,1.1]"});
   io::ScenarioFlight flight(sc);

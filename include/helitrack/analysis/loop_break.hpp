@@ -66,8 +66,11 @@ struct StabilityTest {
 bool FlightIsStable(const io::Scenario& scenario, const StabilityTest& test);
 
 /// The smallest transport delay (a whole number of plant steps, up to `max_delay_s`) at which the flight is
-/// unstable, by bisection; nothing when the flight is stable up to max_delay_s (or unstable without delay).
-std::optional<double> DelayAtInstability(const io::Scenario& scenario, const StabilityTest& test, double max_delay_s);
+/// unstable, by bisection, on every channel (`channel` < 0: plant.actuator_delay_s) or on one channel alone (0-3:
+/// T_M, T_T, a, b; plant.actuator_channel_delay_s, the check of that loop break's delay margin); nothing when the
+/// flight is stable up to max_delay_s (or unstable without delay).
+std::optional<double> DelayAtInstability(const io::Scenario& scenario, const StabilityTest& test, double max_delay_s,
+                                         int channel = -1);
 
 /// The actuator effectiveness factor on `channel` (0-3: T_M, T_T, a, b) beyond which the flight is unstable,
 /// searched above 1 up to `max_factor` (`up`) or below 1 down to 1 / max_factor, by bisection to `relative_tol`;

@@ -128,7 +128,9 @@ class ClosedLoop {
   [[nodiscard]] long step_index() const { return step_index_; }
   [[nodiscard]] double plant_step_s() const { return plant_step_s_; }
   [[nodiscard]] long steps_per_sample() const { return steps_per_sample_; }
-  [[nodiscard]] long delay_steps() const { return delay_steps_; }
+  /// The transport delay of channel c (0-3: T_M, T_T, a, b) in plant steps; without c, the longest.
+  [[nodiscard]] long delay_steps(int c) const { return channel_delay_steps_[c]; }
+  [[nodiscard]] long delay_steps() const { return channel_delay_steps_.maxCoeff(); }
   /// Controller samples a whole flight logs (duration / period + 1).
   [[nodiscard]] long sample_count() const { return samples_; }
   [[nodiscard]] const PlantState& state() const { return state_; }
@@ -158,7 +160,8 @@ class ClosedLoop {
   const Trajectory& trajectory_;
   TrackingController& controller_;
   double period_s_ = 0.0, plant_step_s_ = 0.0;
-  long steps_per_sample_ = 1, samples_ = 0, steps_per_turbulence_ = 1, delay_steps_ = 0;
+  long steps_per_sample_ = 1, samples_ = 0, steps_per_turbulence_ = 1;
+  Eigen::Matrix<long, 4, 1> channel_delay_steps_ = Eigen::Matrix<long, 4, 1>::Zero();
   RotorInputs trim_inputs_;
 
   std::optional<SensingLoop> sensing_;
@@ -170,7 +173,9 @@ class ClosedLoop {
   long step_index_ = 0, sample_index_ = 0;
   bool finished_ = false;
   RotorInputs held_, commanded_, applied_, last_applied_;
-  std::vector<RotorInputs> delay_line_;  ///< the last delay_steps_ commands, a ring
+  /// The commands of the last (longest delay + 1) steps, a ring: written at delay_next_, channel c read delay_steps(c)
+  /// behind it.
+  std::vector<Vec4> delay_line_;
   std::size_t delay_next_ = 0;
   SimulationSample last_sample_;
   SimulationResult result_;

@@ -39,6 +39,9 @@ struct TurbulenceSettings {
 struct ActuatorPathSettings {
   /// Transport delay of the commands: computation plus servo latency, a whole multiple of the plant step [s].
   double delay_s = 0.0;
+  /// An extra delay per channel (T_M, T_T, a, b) on top of delay_s, whole multiples of the plant step (a slower
+  /// servo on one channel; the delay margin of one loop break is checked with it) [s].
+  Vec4 channel_delay_s = Vec4::Zero();
   /// Per channel (T_M, T_T, a, b): the fraction of the command the vehicle realises (a worn linkage, a rotor with
   /// less authority); 1 is nominal.
   Vec4 effectiveness = Vec4::Ones();
