@@ -169,6 +169,12 @@ double ClosedLoop::Injected(InjectionPoint point, double time_s) const {
   return sum;
 }
 
+Vec3 ClosedLoop::Injected3(InjectionPoint first, double time_s) const {
+  const int i = Index(first);
+  return Vec3(Injected(first, time_s), Injected(static_cast<InjectionPoint>(i + 1), time_s),
+              Injected(static_cast<InjectionPoint>(i + 2), time_s));
+}
+
 bool ClosedLoop::HasInjection(int first, int count) const {
   for (int i = first; i < first + count; ++i)
     if (!injections_[static_cast<std::size_t>(i)].empty()) return true;
@@ -180,15 +186,11 @@ void ClosedLoop::SetSensorOffsets() {
   // signal injected later is seen from then on.
   sensing_->SetOutputOffsets([this](double t, SensorOutputOffsets* o) {
     if (!HasInjection(Index(P::kImuAccelX), Index(P::kCount) - Index(P::kImuAccelX))) return;
-    const auto v3 = [&](InjectionPoint first) {
-      return Vec3(Injected(first, t), Injected(static_cast<InjectionPoint>(Index(first) + 1), t),
-                  Injected(static_cast<InjectionPoint>(Index(first) + 2), t));
-    };
-    o->accel_mps2 = v3(P::kImuAccelX);
-    o->gyro_radps = v3(P::kImuGyroX);
-    o->gnss_position_ned_m = v3(P::kGnssNorth);
-    o->gnss_velocity_ned_mps = v3(P::kGnssVelocityNorth);
-    o->magnetometer_body_t = v3(P::kMagnetometerX);
+    o->accel_mps2 = Injected3(P::kImuAccelX, t);
+    o->gyro_radps = Injected3(P::kImuGyroX, t);
+    o->gnss_position_ned_m = Injected3(P::kGnssNorth, t);
+    o->gnss_velocity_ned_mps = Injected3(P::kGnssVelocityNorth, t);
+    o->magnetometer_body_t = Injected3(P::kMagnetometerX, t);
     o->yaw_rad = Injected(P::kHeadingYaw, t);
     o->baro_altitude_m = Injected(P::kBaroAltitude, t);
   });
@@ -201,10 +203,8 @@ Disturbance ClosedLoop::DisturbanceAt(double time_s) const {
         turbulence_ned_;
   }
   if (HasInjection(Index(P::kForceBodyX), 6)) {
-    d.force_body_n += Vec3(Injected(P::kForceBodyX, time_s), Injected(P::kForceBodyY, time_s),
-                           Injected(P::kForceBodyZ, time_s));
-    d.torque_body_nm += Vec3(Injected(P::kTorqueBodyX, time_s), Injected(P::kTorqueBodyY, time_s),
-                             Injected(P::kTorqueBodyZ, time_s));
+    d.force_body_n += Injected3(P::kForceBodyX, time_s);
+    d.torque_body_nm += Injected3(P::kTorqueBodyX, time_s);
   }
   return d;
 }
@@ -219,8 +219,7 @@ void ClosedLoop::ControllerSample(double t, const Disturbance& wind) {
   sample.reference = trajectory_.Sample(t);
   sample.wind_ned_mps = wind.wind_kinematic_ned_mps + wind.wind_air_ned_mps;
   if (HasInjection(Index(P::kReferenceNorth), 3)) {
-    sample.reference.position_ned_m += Vec3(Injected(P::kReferenceNorth, t), Injected(P::kReferenceEast, t),
-                                            Injected(P::kReferenceDown, t));
+    sample.reference.position_ned_m += Injected3(P::kReferenceNorth, t);
   }
   Measurement measurement;
   if (sensing_) {
@@ -231,14 +230,10 @@ void ClosedLoop::ControllerSample(double t, const Disturbance& wind) {
     measurement = MeasureState(state_, wind, t);
   }
   if (HasInjection(Index(P::kFeedbackNorth), 12)) {
-    const auto v3 = [&](InjectionPoint first) {
-      return Vec3(Injected(first, t), Injected(static_cast<InjectionPoint>(Index(first) + 1), t),
-                  Injected(static_cast<InjectionPoint>(Index(first) + 2), t));
-    };
-    measurement.position_ned_m += v3(P::kFeedbackNorth);
-    measurement.velocity_ned_mps += v3(P::kFeedbackVelocityNorth);
-    measurement.euler_rad += v3(P::kFeedbackRoll);
-    measurement.omega_body_radps += v3(P::kFeedbackRateX);
+    measurement.position_ned_m += Injected3(P::kFeedbackNorth, t);
+    measurement.velocity_ned_mps += Injected3(P::kFeedbackVelocityNorth, t);
+    measurement.euler_rad += Injected3(P::kFeedbackRoll, t);
+    measurement.omega_body_radps += Injected3(P::kFeedbackRateX, t);
   }
   if (HasInjection(Index(P::kCommandRoll), 4)) {
     InnerLoopCommandOffset offset;

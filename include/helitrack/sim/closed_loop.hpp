@@ -150,6 +150,8 @@ class ClosedLoop {
 
  private:
   double Injected(InjectionPoint point, double time_s) const;
+  /// The three consecutive points from `first` (an x, y, z or N, E, D triple) as a vector.
+  Vec3 Injected3(InjectionPoint first, double time_s) const;
   bool HasInjection(int first, int count) const;
   Disturbance DisturbanceAt(double time_s) const;
   void ControllerSample(double time_s, const Disturbance& wind);
