@@ -5,24 +5,9 @@
 
 namespace helitrack {
 
-EulerTrig::EulerTrig(const Vec3& e)
-    : sphi(std::sin(e.x())),
-      cphi(std::cos(e.x())),
-      sth(std::sin(e.y())),
-      cth(std::cos(e.y())),
-      spsi(std::sin(e.z())),
-      cpsi(std::cos(e.z())) {}
-
 Mat3 RotationBodyToNed(const Vec3& euler_rad) { return RotationBodyToNed(EulerTrig(euler_rad)); }
 
-Mat3 RotationBodyToNed(const EulerTrig& t) {
-  const double sphi = t.sphi, cphi = t.cphi, sth = t.sth, cth = t.cth, spsi = t.spsi, cpsi = t.cpsi;
-  Mat3 r;
-  r << cth * cpsi, sphi * sth * cpsi - cphi * spsi, cphi * sth * cpsi + sphi * spsi,  //
-      cth * spsi, sphi * sth * spsi + cphi * cpsi, cphi * sth * spsi - sphi * cpsi,    //
-      -sth, sphi * cth, cphi * cth;
-  return r;
-}
+Mat3 RotationBodyToNed(const EulerTrig& t) { return RotationBodyToNedOf(t); }
 
 Vec3 EulerFromRotation(const Mat3& r) {
   const double sth = std::clamp(-r(2, 0), -1.0, 1.0);
@@ -31,14 +16,7 @@ Vec3 EulerFromRotation(const Mat3& r) {
 
 Mat3 EulerRateMatrix(const Vec3& euler_rad) { return EulerRateMatrix(EulerTrig(euler_rad)); }
 
-Mat3 EulerRateMatrix(const EulerTrig& t) {
-  const double sphi = t.sphi, cphi = t.cphi, cth = t.cth, tth = t.sth / t.cth;
-  Mat3 h;
-  h << 1.0, sphi * tth, cphi * tth,  //
-      0.0, cphi, -sphi,              //
-      0.0, sphi / cth, cphi / cth;
-  return h;
-}
+Mat3 EulerRateMatrix(const EulerTrig& t) { return EulerRateMatrixOf(t); }
 
 Mat3 EulerRateMatrixInverse(const Vec3& euler_rad) {
   const double sphi = std::sin(euler_rad.x()), cphi = std::cos(euler_rad.x());

@@ -6,10 +6,28 @@ namespace helitrack {
 static_assert(sizeof(PlantState) == kPlantStateDimension * sizeof(double),
               "every PlantState field must be listed in ForEachField and counted in kPlantStateDimension");
 
-bool PlantState::AllFinite() const {
-  bool finite = true;
-  ForEachField([&finite](const auto& field) { finite = finite && field.allFinite(); }, *this);
-  return finite;
+PlantStateVector PlantStateAsVector(const PlantState& state) {
+  PlantStateVector vector;
+  Eigen::Index next = 0;
+  ForEachField(
+      [&](const auto& field) {
+        vector.segment(next, field.size()) = field;
+        next += field.size();
+      },
+      state);
+  return vector;
+}
+
+PlantState PlantStateFromVector(const PlantStateVector& vector) {
+  PlantState state;
+  Eigen::Index next = 0;
+  ForEachField(
+      [&](auto& field) {
+        field = vector.segment(next, field.size());
+        next += field.size();
+      },
+      state);
+  return state;
 }
 
 PlantState operator+(const PlantState& x, const PlantState& y) {

@@ -5,21 +5,25 @@
 
 namespace helitrack {
 
-using model_detail::TiltTrig;
+using model_detail::TiltTrigOf;
 
 double MainRotorReactionTorque(const HelicopterParameters& p, double thrust_main_n) {
   return model_detail::ReactionTorque(p, thrust_main_n);
 }
 
-Vec3 MainRotorThrustBody(const RotorInputs& u) { return model_detail::MainRotorThrustBody(u.thrust_main_n, TiltTrig(u)); }
+Vec3 MainRotorThrustBody(const RotorInputs& u) {
+  return model_detail::MainRotorThrustBody(u.thrust_main_n, TiltTrigOf<double>(RotorInputsAsVector(u)));
+}
 
 Vec3 BodyForce(const HelicopterParameters& p, ForceModel model, const Vec3& euler_rad, const RotorInputs& u) {
   const Vec3 gravity_body = RotationBodyToNed(euler_rad).transpose() * Vec3(0.0, 0.0, p.WeightN());
-  return model_detail::RotorForceBody(model, u, TiltTrig(u)) + gravity_body;  // eq (10), or eqs (8)-(9) for kFull
+  const Vec4 inputs = RotorInputsAsVector(u);
+  return model_detail::RotorForceBody(model, inputs, TiltTrigOf<double>(inputs)) + gravity_body;  // eq (10) or (8)-(9)
 }
 
 Vec3 BodyTorque(const HelicopterParameters& p, const RotorInputs& u) {
-  return model_detail::BodyTorque(p, u, TiltTrig(u));
+  const Vec4 inputs = RotorInputsAsVector(u);
+  return model_detail::BodyTorque(p, inputs, TiltTrigOf<double>(inputs));
 }
 
 TorqueInputMap ComputeTorqueInputMap(const HelicopterParameters& p, double thrust_main_n) {

@@ -8,20 +8,25 @@ namespace helitrack {
 
 /// Plant state. `velocity_ned_mps` is V of eqs (1)-(2): with a kinematic wind the ground velocity is V + V_wind.
 /// The actuator states are used only when their PlantOptions flag is on; otherwise their derivative is zero.
-struct PlantState {
-  Vec3 position_ned_m = Vec3::Zero();    ///< P
-  Vec3 velocity_ned_mps = Vec3::Zero();  ///< V
-  Vec3 euler_rad = Vec3::Zero();         ///< eta = (phi, theta, psi)
-  Vec3 omega_body_radps = Vec3::Zero();  ///< omega^b = (p, q, r)
-  Vec2 flap_rad = Vec2::Zero();          ///< realised tip-path-plane tilts (a, b) (rotor_flapping) [rad]
+/// Any scalar type: PlantState (double) is what everything flies; the exact Jacobians of the plant evaluate the same
+/// equations on AutoDiff scalars (model/plant_jacobian.hpp).
+template <typename Scalar>
+struct PlantStateOf {
+  Vec3Of<Scalar> position_ned_m = Vec3Of<Scalar>::Zero();    ///< P
+  Vec3Of<Scalar> velocity_ned_mps = Vec3Of<Scalar>::Zero();  ///< V
+  Vec3Of<Scalar> euler_rad = Vec3Of<Scalar>::Zero();         ///< eta = (phi, theta, psi)
+  Vec3Of<Scalar> omega_body_radps = Vec3Of<Scalar>::Zero();  ///< omega^b = (p, q, r)
+  /// Realised tip-path-plane tilts (a, b) (rotor_flapping) [rad].
+  Vec2Of<Scalar> flap_rad = Vec2Of<Scalar>::Zero();
   /// Servo positions in ServoChannel order (T_M [N], T_T [N], a [rad], b [rad]) (servo_dynamics).
-  Vec4 servo_position = Vec4::Zero();
+  Vec4Of<Scalar> servo_position = Vec4Of<Scalar>::Zero();
   /// Internal servo rate states, same order and units per second; the position moves at this rate clamped to the
   /// rate limit (servo_dynamics).
-  Vec4 servo_rate = Vec4::Zero();
+  Vec4Of<Scalar> servo_rate = Vec4Of<Scalar>::Zero();
 
   [[nodiscard]] bool AllFinite() const;
 };
+using PlantState = PlantStateOf<double>;
 
 /// Number of scalars in a PlantState.
 inline constexpr int kPlantStateDimension = 3 + 3 + 3 + 3 + 2 + 4 + 4;
@@ -39,6 +44,19 @@ void ForEachField(Visitor&& visit, States&&... states) {
   visit(std::forward<States>(states).servo_position...);
   visit(std::forward<States>(states).servo_rate...);
 }
+
+template <typename Scalar>
+bool PlantStateOf<Scalar>::AllFinite() const {
+  bool finite = true;
+  ForEachField([&finite](const auto& field) { finite = finite && field.allFinite(); }, *this);
+  return finite;
+}
+
+/// The state as one column, fields in ForEachField's order (position, velocity, euler, omega, flap, servo position,
+/// servo rate), and back.
+using PlantStateVector = Eigen::Matrix<double, kPlantStateDimension, 1>;
+PlantStateVector PlantStateAsVector(const PlantState& state);
+PlantState PlantStateFromVector(const PlantStateVector& vector);
 
 /// Field-wise sum and scaling: the vector space the integrators of math/rk4.hpp work in.
 PlantState operator+(const PlantState& x, const PlantState& y);
