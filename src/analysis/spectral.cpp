@@ -145,7 +145,7 @@ FrequencyResponse CompositeResponse(const std::vector<FrequencyResponse>& per_wi
   for (const double f : frequencies_hz) {
     double best_error = std::numeric_limits<double>::infinity();
     std::complex<double> value;
-    double coherence = 0.0;
+    double coherence = 0.0, bin_hz = 0.0;
     for (const FrequencyResponse& w : per_window) {
       if (w.size() == 0 || f < w.frequency_hz.front() || f > w.frequency_hz.back()) continue;
       const auto it = std::lower_bound(w.frequency_hz.begin(), w.frequency_hz.end(), f);
@@ -155,10 +155,14 @@ FrequencyResponse CompositeResponse(const std::vector<FrequencyResponse>& per_wi
         best_error = w.random_error[k];
         value = w.response[k];
         coherence = w.coherence[k];
+        bin_hz = w.frequency_hz[k];
       }
     }
     if (!std::isfinite(best_error)) continue;  // no window reaches this frequency
-    r.frequency_hz.push_back(f);
+    // At the bin's own frequency: below the longest window's bin spacing several grid points share a bin, and a
+    // bin's estimate put at a grid point half a bin away would carry that offset into the phase and the margins.
+    if (!r.frequency_hz.empty() && bin_hz <= r.frequency_hz.back()) continue;
+    r.frequency_hz.push_back(bin_hz);
     r.response.push_back(value);
     r.coherence.push_back(coherence);
     r.random_error.push_back(best_error);

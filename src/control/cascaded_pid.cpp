@@ -188,4 +188,19 @@ ControlStatus CascadedPid::Step(const Measurement& m, const ReferenceSample& ref
   return out->status;
 }
 
+// The continuous state in a fixed order: velocity integral, rate integral, previous velocity error, previous rate
+// error (3 each).
+void CascadedPid::ReadContinuousState(std::span<double> state) const {
+  Eigen::Map<Eigen::Matrix<double, 12, 1>> x(state.data());
+  x << velocity_integral_, rate_integral_, previous_velocity_error_, previous_rate_error_;
+}
+
+void CascadedPid::WriteContinuousState(std::span<const double> state) noexcept {
+  const Eigen::Map<const Eigen::Matrix<double, 12, 1>> x(state.data());
+  velocity_integral_ = x.segment<3>(0);
+  rate_integral_ = x.segment<3>(3);
+  previous_velocity_error_ = x.segment<3>(6);
+  previous_rate_error_ = x.segment<3>(9);
+}
+
 }  // namespace helitrack

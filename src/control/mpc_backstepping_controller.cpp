@@ -127,4 +127,26 @@ ControlStatus MpcBacksteppingController::Step(const Measurement& m, const Refere
   return status;
 }
 
+// The continuous state in a fixed order: held attitude command (3), thrust (1) and yaw rate (1), previous attitude
+// command (3) and its backward difference (3), the observer's v_hat (3) and d_hat (3), its model input: thrust (1)
+// and direction (3).
+void MpcBacksteppingController::ReadContinuousState(std::span<double> state) const {
+  Eigen::Map<Eigen::Matrix<double, kContinuousStateSize, 1>> x(state.data());
+  x << outer_command_.euler_desired_rad, outer_command_.thrust_main_n, outer_command_.yaw_rate_desired_radps,
+      previous_euler_desired_, euler_desired_rate_, observer_.velocity_estimate_mps(), observer_.estimate_mps2(),
+      applied_thrust_n_, applied_thrust_direction_ned_;
+}
+
+void MpcBacksteppingController::WriteContinuousState(std::span<const double> state) noexcept {
+  const Eigen::Map<const Eigen::Matrix<double, kContinuousStateSize, 1>> x(state.data());
+  outer_command_.euler_desired_rad = x.segment<3>(0);
+  outer_command_.thrust_main_n = x[3];
+  outer_command_.yaw_rate_desired_radps = x[4];
+  previous_euler_desired_ = x.segment<3>(5);
+  euler_desired_rate_ = x.segment<3>(8);
+  observer_.SetEstimates(x.segment<3>(11), x.segment<3>(14));
+  applied_thrust_n_ = x[17];
+  applied_thrust_direction_ned_ = x.segment<3>(18);
+}
+
 }  // namespace helitrack

@@ -42,8 +42,10 @@ FrequencyResponse FrequencyResponseOf(std::span<const double> x, std::span<const
 FrequencyResponse BrokenLoopResponseOf(std::span<const double> d, std::span<const double> u, std::span<const double> c,
                                        double dt_s, int segment);
 
-/// CIFER's composite of the estimates of several window lengths, on `frequencies_hz`: at each frequency the window with the least random error at its nearest bin. `estimate` is one of the two
-/// functions above with its records bound.
+/// CIFER's composite of the estimates of several window lengths, on `frequencies_hz`: at each frequency the window
+/// with the least random error at its nearest bin, reported at that bin's frequency (increasing; a bin that an
+/// earlier grid point already gave is not repeated, so below the longest window's bin spacing there are fewer
+/// points than frequencies).
 FrequencyResponse CompositeResponse(const std::vector<FrequencyResponse>& per_window,
                                     const std::vector<double>& frequencies_hz);
 

@@ -51,6 +51,12 @@ class CascadedPid final : public TrackingController {
 
   const Vec3& velocity_integral() const { return velocity_integral_; }
 
+  /// The velocity and rate integrals and the previous errors of the derivative terms: 12 numbers
+  /// (TrackingController::ReadContinuousState).
+  [[nodiscard]] int ContinuousStateSize() const override { return 12; }
+  void ReadContinuousState(std::span<double> state) const override;
+  void WriteContinuousState(std::span<const double> state) noexcept override;
+
  private:
   HelicopterParameters params_;
   CascadedPidSettings settings_;

@@ -2,6 +2,7 @@
 // The interface every trajectory-tracking controller implements (the paper's MPC + backstepping, the cascaded PID
 // baseline, ...), so that the simulator, the CLI and a flight computer drive them the same way.
 #include <cmath>
+#include <span>
 
 #include "helitrack/control/reference.hpp"
 #include "helitrack/control/status.hpp"
@@ -41,6 +42,19 @@ class TrackingController {
   /// Whether the controller is a cascade that applies InnerLoopCommandOffset (the shipped ones do).
   [[nodiscard]] virtual bool AppliesInnerLoopCommandOffset() const { return false; }
   /// The offset applied from the next Step() on; not cleared by Reset() (it is an input, not a state).
+  /// The state Step() carries from one sample to the next that moves continuously with its inputs (holds of a
+  /// multirate cascade, integrators, backward differences, observers), as numbers: read and written by the linear
+  /// analysis, which perturbs it about an operating point to linearise Step() (analysis/linear_loop.hpp). Flags and
+  /// counters are not part of it; a controller without such state (the default) has size 0.
+  [[nodiscard]] virtual int ContinuousStateSize() const { return 0; }
+  virtual void ReadContinuousState(std::span<double> state) const { (void)state; }
+  virtual void WriteContinuousState(std::span<const double> state) noexcept { (void)state; }
+  /// A multirate controller's schedule: its Step() repeats after ScheduleLength() samples (1 when single-rate), and
+  /// the next Step() is sample SchedulePhase() of it.
+  [[nodiscard]] virtual int ScheduleLength() const { return 1; }
+  [[nodiscard]] virtual int SchedulePhase() const { return 0; }
+  virtual void SetSchedulePhase(int phase) noexcept { (void)phase; }
+
   void SetInnerLoopCommandOffset(const InnerLoopCommandOffset& offset) noexcept { inner_loop_offset_ = offset; }
   [[nodiscard]] const InnerLoopCommandOffset& inner_loop_command_offset() const noexcept { return inner_loop_offset_; }
 

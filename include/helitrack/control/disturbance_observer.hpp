@@ -56,6 +56,11 @@ class TranslationalDisturbanceObserver {
                        bool command_valid) noexcept;
 
   const Vec3& estimate_mps2() const { return disturbance_; }
+  /// Sets (v_hat, d_hat), for the linear analysis's perturbations (TrackingController::WriteContinuousState).
+  void SetEstimates(const Vec3& velocity_mps, const Vec3& disturbance_mps2) noexcept {
+    velocity_ = velocity_mps;
+    disturbance_ = disturbance_mps2;
+  }
   const Vec3& velocity_estimate_mps() const { return velocity_; }
   bool limited() const { return limited_; }
   double velocity_gain() const { return gain_velocity_; }

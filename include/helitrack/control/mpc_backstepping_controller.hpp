@@ -35,6 +35,16 @@ class MpcBacksteppingController final : public TrackingController {
   ControlStatus Step(const Measurement& measurement, const ReferenceSample& reference,
                      ControllerOutput* output) noexcept override;
 
+  /// The held outer command (attitude, thrust, yaw rate), the attitude-rate backward difference, the observer and
+  /// its model input: 21 numbers (TrackingController::ReadContinuousState).
+  [[nodiscard]] int ContinuousStateSize() const override { return kContinuousStateSize; }
+  void ReadContinuousState(std::span<double> state) const override;
+  void WriteContinuousState(std::span<const double> state) noexcept override;
+  /// One outer (MPC) update every ScheduleLength() inner steps, at phase 0.
+  [[nodiscard]] int ScheduleLength() const override { return inner_steps_per_outer_; }
+  [[nodiscard]] int SchedulePhase() const override { return step_count_ % inner_steps_per_outer_; }
+  void SetSchedulePhase(int phase) noexcept override { step_count_ = phase; }
+
   const OuterLoopCommand& last_outer_command() const { return outer_command_; }
   /// Outer-loop (MPC) solves and inner-loop (backstepping) updates since the last Reset(): the multi-rate schedule
   /// made observable (one solve every outer.sample_time_s, one inner update every Step).
@@ -44,6 +54,7 @@ class MpcBacksteppingController final : public TrackingController {
   const Vec3& disturbance_estimate_mps2() const { return observer_.estimate_mps2(); }
 
  private:
+  static constexpr int kContinuousStateSize = 21;
   HelicopterParameters params_;
   MpcBacksteppingSettings settings_;
   OuterLoopMpc outer_;

@@ -1,0 +1,295 @@
+#include "helitrack/analysis/linear_loop.hpp"
+
+#include <algorithm>
+#include <cmath>
+#include <limits>
+#include <stdexcept>
+
+#include <Eigen/Eigenvalues>
+#include <Eigen/LU>
+#include <unsupported/Eigen/MatrixFunctions>
+
+#include "helitrack/io/scenario_flight.hpp"
+#include "helitrack/math/types.hpp"
+#include "helitrack/model/plant_jacobian.hpp"
+#include "helitrack/sim/simulation.hpp"
+
+namespace helitrack::analysis {
+
+namespace {
+
+// The measured plant states: position, velocity, Euler angles, body rates (Measurement's fields, in order).
+constexpr int kMeasured = 12;
+constexpr int kFlapFirst = 12, kServoFirst = 14, kServoStates = 8;
+
+std::vector<int> StatesTheOptionsUse(const PlantOptions& options) {
+  std::vector<int> states;
+  for (int i = 0; i < kMeasured; ++i) states.push_back(i);
+  if (options.rotor_flapping) states.insert(states.end(), {kFlapFirst, kFlapFirst + 1});
+  if (options.servo_dynamics) {
+    for (int i = 0; i < kServoStates; ++i) states.push_back(kServoFirst + i);
+  }
+  return states;
+}
+
+Measurement MeasurementOf(const Eigen::Matrix<double, kMeasured, 1>& y, double time_s) {
+  Measurement m;
+  m.time_s = time_s;
+  m.position_ned_m = y.segment<3>(0);
+  m.velocity_ned_mps = y.segment<3>(3);  // the ground velocity: the operating point has no wind
+  m.euler_rad = y.segment<3>(6);
+  m.omega_body_radps = y.segment<3>(9);
+  return m;
+}
+
+// One Step() of the controller from continuous state xi at `phase`, measuring y: its command and its next xi.
+struct ControllerStepResult {
+  Vec4 command;
+  Eigen::VectorXd next_state;
+  bool saturated = false;
+};
+
+ControllerStepResult StepControllerFrom(TrackingController& controller, int phase, const Eigen::VectorXd& xi,
+                                        const Eigen::Matrix<double, kMeasured, 1>& y, const ReferenceSample& reference,
+                                        double time_s) {
+  controller.WriteContinuousState(std::span<const double>(xi.data(), static_cast<std::size_t>(xi.size())));
+  controller.SetSchedulePhase(phase);
+  ControllerOutput output;
+  controller.Step(MeasurementOf(y, time_s), reference, &output);
+  ControllerStepResult result;
+  result.command = RotorInputsAsVector(output.inputs);
+  result.next_state.resize(xi.size());
+  controller.ReadContinuousState(
+      std::span<double>(result.next_state.data(), static_cast<std::size_t>(result.next_state.size())));
+  result.saturated = output.saturated;
+  return result;
+}
+
+// A controller state that no sample moves (xi_i+ = xi_i whatever the measurement: an integrator with a zero gain)
+// is a constant of the loop, not a mode of it: it would be a pole at z = 1 that nothing excites. Removed.
+void RemoveConstantStates(std::vector<ControllerLinearisation>* phases) {
+  constexpr double kExact = 1e-9;  // central differences of an untouched state are exact: (x + h - (x - h)) / 2h
+  const Eigen::Index q = phases->front().state.rows();
+  std::vector<Eigen::Index> kept;
+  for (Eigen::Index i = 0; i < q; ++i) {
+    bool constant = true;
+    for (const ControllerLinearisation& k : *phases) {
+      Eigen::RowVectorXd unit = Eigen::RowVectorXd::Zero(q);
+      unit[i] = 1.0;
+      constant = constant && (k.state.row(i) - unit).lpNorm<Eigen::Infinity>() < kExact &&
+                 k.measurement.row(i).lpNorm<Eigen::Infinity>() < kExact;
+    }
+    if (!constant) kept.push_back(i);
+  }
+  for (ControllerLinearisation& k : *phases) {
+    const Eigen::Index r = static_cast<Eigen::Index>(kept.size());
+    ControllerLinearisation reduced{Eigen::MatrixXd(r, r), Eigen::MatrixXd(r, kMeasured),
+                                    Eigen::MatrixXd(kRotorInputDimension, r), k.output_measurement};
+    for (Eigen::Index a = 0; a < r; ++a) {
+      for (Eigen::Index b = 0; b < r; ++b) reduced.state(a, b) = k.state(kept[a], kept[b]);
+      reduced.measurement.row(a) = k.measurement.row(kept[a]);
+      reduced.output_state.col(a) = k.output_state.col(kept[a]);
+    }
+    k = std::move(reduced);
+  }
+}
+
+}  // namespace
+
+DiscreteSystem ZeroOrderHold(const Eigen::MatrixXd& a, const Eigen::MatrixXd& b, double period_s) {
+  const Eigen::Index n = a.rows(), m = b.cols();
+  // exp([[A, B], [0, 0]] T) = [[exp(A T), int_0^T exp(A s) ds B], [0, I]] (Van Loan).
+  Eigen::MatrixXd augmented = Eigen::MatrixXd::Zero(n + m, n + m);
+  augmented.topLeftCorner(n, n) = a * period_s;
+  augmented.topRightCorner(n, m) = b * period_s;
+  const Eigen::MatrixXd exponential = augmented.exp();
+  return DiscreteSystem{exponential.topLeftCorner(n, n), exponential.topRightCorner(n, m)};
+}
+
+int LinearLoop::Dimension() const {
+  return static_cast<int>(plant_states.size()) + static_cast<int>(controller.front().state.rows());
+}
+
+Eigen::MatrixXd LinearLoop::Transition(int phase) const {
+  // x+ = Phi x + Gamma c, c = H xi + D C x, xi+ = F xi + G C x with C the measured rows of the plant states.
+  const ControllerLinearisation& k = controller[static_cast<std::size_t>(phase)];
+  const Eigen::Index n = static_cast<Eigen::Index>(plant_states.size()), q = k.state.rows();
+  Eigen::MatrixXd measure = Eigen::MatrixXd::Zero(kMeasured, n);
+  measure.leftCols(kMeasured).setIdentity();
+  Eigen::MatrixXd t(n + q, n + q);
+  t.topLeftCorner(n, n) = plant.transition + plant.input * k.output_measurement * measure;
+  t.topRightCorner(n, q) = plant.input * k.output_state;
+  t.bottomLeftCorner(q, n) = k.measurement * measure;
+  t.bottomRightCorner(q, q) = k.state;
+  return t;
+}
+
+Eigen::MatrixXd LinearLoop::ScheduleTransition() const {
+  Eigen::MatrixXd monodromy = Eigen::MatrixXd::Identity(Dimension(), Dimension());
+  for (int k = 0; k < schedule_length; ++k) monodromy = Transition(k) * monodromy;
+  return monodromy;
+}
+
+LinearLoop LineariseLoop(const io::Scenario& scenario, const LinearisationSettings& settings) {
+  const SimulationSettings& sim = scenario.simulation;
+  if (sim.sensing.Active()) {
+    throw std::invalid_argument("linear model: sensing is on (sensors.profile " + scenario.sensor_profile +
+                                "); the linear loop is of perfect feedback: set sensors.profile=perfect");
+  }
+  if (sim.actuators.delay_s != 0.0 || !sim.actuators.channel_delay_s.isZero(0.0)) {
+    throw std::invalid_argument(
+        "linear model: plant.actuator_delay_s and plant.actuator_channel_delay_s must be 0 (the delay margin is the "
+        "linear answer to a delay)");
+  }
+  io::ScenarioFlight flight(scenario);
+  ClosedLoop& closed = flight.loop();
+  TrackingController& controller = flight.controller();
+  LinearLoop loop;
+  loop.period_s = controller.SamplePeriod();
+  loop.schedule_length = std::max(1, controller.ScheduleLength());
+  // Settle on a sample of the controller, so that the next step is one.
+  const double settle = std::ceil(settings.settle_s / loop.period_s) * loop.period_s;
+  closed.AdvanceTo(settle);
+  if (closed.failed() || closed.finished()) {
+    throw std::invalid_argument("linear model: the flight did not reach the operating point (" +
+                                (closed.failed() ? closed.failure_reason() : std::string("too short")) + ")");
+  }
+  const double time = closed.time_s();
+  loop.operating_state = closed.state();
+  loop.operating_inputs = closed.controller_output().inputs;
+  const ReferenceSample reference = flight.trajectory().Sample(time);
+  const Measurement measured = MeasureState(loop.operating_state, Disturbance{}, time);
+  Eigen::Matrix<double, kMeasured, 1> y0;
+  y0 << measured.position_ned_m, measured.velocity_ned_mps, measured.euler_rad, measured.omega_body_radps;
+
+  // The plant at the point, discretised with the hold; the actuator effectiveness scales what the servos receive.
+  const PlantJacobians jacobians =
+      PlantJacobiansAt(scenario.vehicle, sim.plant, loop.operating_state, loop.operating_inputs, Disturbance{});
+  loop.plant_states = StatesTheOptionsUse(sim.plant);
+  const Eigen::Index n = static_cast<Eigen::Index>(loop.plant_states.size());
+  Eigen::MatrixXd a(n, n), b(n, kRotorInputDimension);
+  for (Eigen::Index i = 0; i < n; ++i) {
+    for (Eigen::Index j = 0; j < n; ++j) a(i, j) = jacobians.state(loop.plant_states[i], loop.plant_states[j]);
+    b.row(i) = jacobians.input.row(loop.plant_states[i]);
+  }
+  loop.plant = ZeroOrderHold(a, b * sim.actuators.effectiveness.asDiagonal(), loop.period_s);
+
+  // The controller, by central differences about its state at each sample of the schedule: from the settled state,
+  // stepped on the operating point's measurement to phase 0, then once per phase.
+  const int q = controller.ContinuousStateSize();
+  Eigen::VectorXd xi(q);
+  controller.ReadContinuousState(std::span<double>(xi.data(), static_cast<std::size_t>(q)));
+  int phase = controller.SchedulePhase();
+  while (phase != 0) {
+    xi = StepControllerFrom(controller, phase, xi, y0, reference, time).next_state;
+    phase = (phase + 1) % loop.schedule_length;
+  }
+  for (int k = 0; k < loop.schedule_length; ++k) {
+    ControllerLinearisation lin{Eigen::MatrixXd(q, q), Eigen::MatrixXd(q, kMeasured),
+                                Eigen::MatrixXd(kRotorInputDimension, q),
+                                Eigen::MatrixXd(kRotorInputDimension, kMeasured)};
+    const ControllerStepResult nominal = StepControllerFrom(controller, k, xi, y0, reference, time);
+    loop.saturated_at_point = loop.saturated_at_point || nominal.saturated;
+    for (int j = 0; j < q + kMeasured; ++j) {
+      Eigen::VectorXd xi_up = xi, xi_down = xi;
+      Eigen::Matrix<double, kMeasured, 1> y_up = y0, y_down = y0;
+      double& up = j < q ? xi_up[j] : y_up[j - q];
+      double& down = j < q ? xi_down[j] : y_down[j - q];
+      const double h = settings.relative_step * std::max(1.0, std::abs(up));
+      up += h;
+      down -= h;
+      const ControllerStepResult plus = StepControllerFrom(controller, k, xi_up, y_up, reference, time);
+      const ControllerStepResult minus = StepControllerFrom(controller, k, xi_down, y_down, reference, time);
+      const Eigen::VectorXd d_state = (plus.next_state - minus.next_state) / (2.0 * h);
+      const Vec4 d_command = (plus.command - minus.command) / (2.0 * h);
+      if (j < q) {
+        lin.state.col(j) = d_state;
+        lin.output_state.col(j) = d_command;
+      } else {
+        lin.measurement.col(j - q) = d_state;
+        lin.output_measurement.col(j - q) = d_command;
+      }
+    }
+    loop.controller.push_back(std::move(lin));
+    xi = nominal.next_state;
+  }
+  RemoveConstantStates(&loop.controller);
+  return loop;
+}
+
+std::vector<std::complex<double>> BrokenLoopResponse(const LinearLoop& loop, int channel,
+                                                     std::span<const double> frequency_hz) {
+  if (channel < 0 || channel >= kRotorInputDimension) {
+    throw std::invalid_argument("linear model: actuator channel must be 0-3, got " + std::to_string(channel));
+  }
+  using Complex = std::complex<double>;
+  const int big_n = loop.schedule_length;
+  const Eigen::Index dim = loop.Dimension(), n = static_cast<Eigen::Index>(loop.plant_states.size());
+  std::vector<Eigen::MatrixXd> transitions;
+  std::vector<Eigen::RowVectorXd> command_rows;  // c_channel = row z at each phase
+  for (int k = 0; k < big_n; ++k) {
+    transitions.push_back(loop.Transition(k));
+    const ControllerLinearisation& lin = loop.controller[static_cast<std::size_t>(k)];
+    Eigen::RowVectorXd row = Eigen::RowVectorXd::Zero(dim);
+    row.head(kMeasured) = lin.output_measurement.row(channel);
+    row.tail(lin.state.rows()) = lin.output_state.row(channel);
+    command_rows.push_back(row);
+  }
+  Eigen::VectorXd injection = Eigen::VectorXd::Zero(dim);  // d enters the plant as the channel's command does
+  injection.head(n) = loop.plant.input.col(channel);
+  const Eigen::MatrixXd monodromy = loop.ScheduleTransition();
+  // w_k = A_{N-1} ... A_{k+1} B: the injection of sample k carried to the end of the schedule.
+  std::vector<Eigen::VectorXd> carried(static_cast<std::size_t>(big_n));
+  Eigen::MatrixXd tail_product = Eigen::MatrixXd::Identity(dim, dim);
+  for (int k = big_n - 1; k >= 0; --k) {
+    carried[static_cast<std::size_t>(k)] = tail_product * injection;
+    tail_product = tail_product * transitions[static_cast<std::size_t>(k)];
+  }
+  std::vector<Complex> response;
+  response.reserve(frequency_hz.size());
+  for (const double f : frequency_hz) {
+    // d_k = e^{j w k T}: the steady state is z_k = e^{j w k T} p_k with p periodic over the schedule, p_{k+1} =
+    // e^{-j w T} (A_k p_k + B); one schedule gives (I - e^{-j w N T} M) p_0 = sum_k e^{-j w (N - k) T} w_k.
+    const double w_t = 2.0 * kPi * f * loop.period_s;
+    const Complex back = std::polar(1.0, -w_t);
+    Eigen::VectorXcd rhs = Eigen::VectorXcd::Zero(dim);
+    for (int k = 0; k < big_n; ++k) {
+      rhs += std::polar(1.0, -w_t * (big_n - k)) * carried[static_cast<std::size_t>(k)].cast<Complex>();
+    }
+    const Eigen::MatrixXcd system =
+        Eigen::MatrixXcd::Identity(dim, dim) - std::polar(1.0, -w_t * big_n) * monodromy.cast<Complex>();
+    Eigen::VectorXcd p = system.partialPivLu().solve(rhs);
+    // The command's component at d's frequency: the mean over the schedule of q_k = c_k e^{-j w k T}.
+    Complex t_dc = 0.0;
+    for (int k = 0; k < big_n; ++k) {
+      t_dc += (command_rows[static_cast<std::size_t>(k)].cast<Complex>() * p)(0);
+      p = back * (transitions[static_cast<std::size_t>(k)].cast<Complex>() * p + injection.cast<Complex>());
+    }
+    t_dc /= static_cast<double>(big_n);
+    response.push_back(-t_dc / (1.0 + t_dc));  // L = -T_dc / T_du, T_du = 1 + T_dc
+  }
+  return response;
+}
+
+std::vector<ClosedLoopPole> ClosedLoopPoles(const LinearLoop& loop) {
+  const Eigen::VectorXcd eigenvalues = Eigen::EigenSolver<Eigen::MatrixXd>(loop.ScheduleTransition()).eigenvalues();
+  const double schedule_s = loop.period_s * loop.schedule_length;
+  std::vector<ClosedLoopPole> poles;
+  for (const std::complex<double>& z : eigenvalues) {
+    ClosedLoopPole pole;
+    pole.z = z;
+    if (std::abs(z) == 0.0) {
+      pole.s = {-std::numeric_limits<double>::infinity(), 0.0};
+    } else {
+      pole.s = std::log(z) / schedule_s;
+      pole.frequency_hz = std::abs(pole.s) / (2.0 * kPi);
+      pole.damping = std::abs(pole.s) > 0.0 ? -pole.s.real() / std::abs(pole.s) : 1.0;
+    }
+    poles.push_back(pole);
+  }
+  std::sort(poles.begin(), poles.end(),
+            [](const ClosedLoopPole& x, const ClosedLoopPole& y) { return std::abs(x.z) > std::abs(y.z); });
+  return poles;
+}
+
+}  // namespace helitrack::analysis
