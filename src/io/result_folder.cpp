@@ -162,6 +162,28 @@ void WriteFileAtomically(const fs::path& file, std::string_view contents) {
   SyncPath(parent, true);
 }
 
+void WriteFileWhole(const fs::path& file, const std::function<void(const fs::path&)>& write) {
+  const fs::path parent = file.has_parent_path() ? file.parent_path() : fs::path(".");
+  const fs::path temp = parent / fmt::format(".{}.helitrack-tmp-{}-{}", file.filename().string(), ::getpid(),
+                                             RandomToken());
+  try {
+    write(temp);
+  } catch (const std::exception& e) {
+    std::error_code ec;
+    fs::remove(temp, ec);
+    // The message names the file the reader will look for, not the temporary name.
+    std::string what = e.what();
+    for (auto at = what.find(temp.string()); at != std::string::npos; at = what.find(temp.string(), at))
+      what.replace(at, temp.string().size(), file.string());
+    throw std::runtime_error(what);
+  }
+  if (::rename(temp.c_str(), file.c_str()) != 0) {
+    const std::string why = ErrnoText();
+    ::unlink(temp.c_str());
+    throw std::runtime_error("cannot write '" + file.string() + "': " + why);
+  }
+}
+
 std::string HelitrackVersion() { return HELITRACK_VERSION; }
 
 void WriteResultMarker(const fs::path& directory, const ResultMarker& marker) {
@@ -366,8 +388,9 @@ void StagedResultDirectory::Publish(const std::string& state) {
 }
 
 void WriteRunFiles(const fs::path& directory, const SimulationResult& result, const nlohmann::json& summary) {
-  WriteTimeseriesCsv(directory / "timeseries.csv", result);
-  WriteTextFile(directory / "summary.json", summary.dump(2) + "\n");
+  WriteFileWhole(directory / "timeseries.csv", [&](const fs::path& temp) { WriteTimeseriesCsv(temp, result); });
+  WriteFileWhole(directory / "summary.json",
+                 [&](const fs::path& temp) { WriteTextFile(temp, summary.dump(2) + "\n"); });
 }
 
 }  // namespace helitrack::io

@@ -267,3 +267,43 @@ TEST(StudyFolder, TwoStudiesOnOneOutTheSecondIsRefusedTheFirstIsWhole) {
 
 }  // namespace
 }  // namespace helitrack
+
+namespace helitrack {
+namespace {
+
+// A full disk while the flights' time series are written in place (robustness --timeseries): a file size limit makes
+// every write beyond 32 kB fail (EFBIG; SIGXFSZ ignored), as a full disk fails one. Each timeseries.csv is written
+// under a temporary name and renamed when whole, so the study folder shows none of them cut, and no temporary file.
+TEST(StudyFolder, TimeseriesOnAFullDiskLeaveNoPartialFile) {
+  const test::ScratchDir dir("timeseries_full_disk");
+  const fs::path out = dir.path() / "study";
+  const std::string command = "trap '' XFSZ; ulimit -f 64; " + test::kCli + " robustness " + test::kPaperScenario +
+                              " --scale vehicle.mass_kg=0.9:1.1 --samples 2 --jobs 1 --set duration_s=2 --timeseries "
+                              "--quiet --out " +
+                              out.string();
+  const test::CommandResult r = test::RunCommand(command);
+  EXPECT_NE(r.exit_code, 0) << r.output;
+  EXPECT_NE(r.output.find("cannot write"), std::string::npos) << r.output;
+  ASSERT_TRUE(fs::is_directory(out)) << r.output;
+  int timeseries = 0;
+  for (const auto& entry : fs::recursive_directory_iterator(out)) {
+    const std::string name = entry.path().filename().string();
+    EXPECT_EQ(name.find("helitrack-tmp"), std::string::npos) << entry.path();
+    if (name == "timeseries.csv") ++timeseries;
+  }
+  EXPECT_EQ(timeseries, 0);  // each is larger than the limit: none can be whole
+  // The same study with room: the files are there, larger than the limit (so the limit cut them above).
+  const fs::path roomy = dir.path() / "roomy";
+  const test::CommandResult whole = test::RunCommand(
+      test::kCli + " robustness " + test::kPaperScenario +
+      " --scale vehicle.mass_kg=0.9:1.1 --samples 2 --jobs 1 --set duration_s=2 --timeseries --quiet --out " +
+      roomy.string());
+  ASSERT_EQ(whole.exit_code, 0) << whole.output;
+  int larger = 0;
+  for (const auto& entry : fs::recursive_directory_iterator(roomy))
+    if (entry.path().filename() == "timeseries.csv" && fs::file_size(entry.path()) > 64u * 1024u) ++larger;
+  EXPECT_EQ(larger, 2);
+}
+
+}  // namespace
+}  // namespace helitrack

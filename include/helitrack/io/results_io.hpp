@@ -6,6 +6,7 @@
 // process at a time, and swapped in with one rename (renameat2 RENAME_EXCHANGE), so at every instant the path holds
 // either the old result or the new one, whole; staging folders of killed runs are removed by the next run.
 #include <filesystem>
+#include <functional>
 #include <memory>
 #include <nlohmann/json.hpp>
 #include <optional>
@@ -81,6 +82,12 @@ void WriteTextFile(const std::filesystem::path& file, std::string_view text);
 /// Replaces `file` atomically: a temporary file beside it, written, fsync'ed, renamed over it, the folder fsync'ed.
 /// A reader sees the old contents or the new ones, never a part. Throws std::runtime_error naming the file.
 void WriteFileAtomically(const std::filesystem::path& file, std::string_view contents);
+
+/// Writes `file` whole or not at all: `write` fills a temporary file beside it (the path it is given), which is
+/// renamed into place once `write` returns; when `write` throws (a full disk) the temporary file is removed and
+/// `file` keeps what it held, or stays absent. No fsync: for files a journal or a staged folder already makes safe
+/// against a crash, written into a folder a reader may look at.
+void WriteFileWhole(const std::filesystem::path& file, const std::function<void(const std::filesystem::path&)>& write);
 
 /// The file that marks a folder as a helitrack result: JSON {"tool": "helitrack", "kind", "version", "state"}.
 inline constexpr const char* kResultMarkerFile = ".helitrack-result";
@@ -173,7 +180,8 @@ void WriteDirectoryAtomically(const std::filesystem::path& directory, WriteFiles
   staged.Commit();
 }
 
-/// Writes timeseries.csv and summary.json of one run into an existing folder (e.g. a staging folder).
+/// Writes timeseries.csv and summary.json of one run into an existing folder (a staging folder, or a study's folder
+/// written in place), each whole or not at all (WriteFileWhole).
 void WriteRunFiles(const std::filesystem::path& directory, const SimulationResult& result,
                    const nlohmann::json& summary);
 
