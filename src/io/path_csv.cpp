@@ -89,9 +89,17 @@ PathSamples ReadPathCsv(const std::string& file) {
       if (used == 0 || used != text.size()) throw ConfigError(at + ": expected a number, got '" + text + "'");
       if (!std::isfinite(v[k])) throw ConfigError(at + ": expected a finite number, got '" + text + "'");
     }
+    if (!(std::abs(v[0]) <= kMaxPathTimeS))
+      throw ConfigError(where + " column time_s: time " + text_of(v[0]) + " is outside [-" + text_of(kMaxPathTimeS) +
+                        ", " + text_of(kMaxPathTimeS) + "] s (shift the log's clock to start near 0)");
     if (!samples.times_s.empty() && !(v[0] > samples.times_s.back()))
       throw ConfigError(where + " column time_s: time " + text_of(v[0]) + " does not increase (previous row " +
                         text_of(samples.times_s.back()) + ")");
+    // (the bound less rounding: rows written at exactly 10 kHz differ by 1e-4 s up to the last digit)
+    if (!samples.times_s.empty() && !(v[0] - samples.times_s.back() >= kMinPathRowIntervalS * (1.0 - 1e-9)))
+      throw ConfigError(where + " column time_s: time " + text_of(v[0]) + " is " +
+                        text_of(v[0] - samples.times_s.back()) + " s after the previous row; rows must be at least " +
+                        text_of(kMinPathRowIntervalS) + " s apart (decimate the log)");
     samples.times_s.push_back(v[0]);
     samples.positions_ned_m.emplace_back(v[1], v[2], v[3]);
     if (column[4] >= 0) samples.yaws_rad.push_back(v[4]);

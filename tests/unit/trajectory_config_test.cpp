@@ -3,6 +3,7 @@
 // before flight (exit 2, naming the time and the limit) unless --allow-infeasible, which marks summary.json.
 #include <gtest/gtest.h>
 
+#include <cmath>
 #include <fstream>
 #include <nlohmann/json.hpp>
 #include <string>
@@ -12,6 +13,7 @@
 #include "helitrack/io/config_reader.hpp"
 #include "helitrack/io/scenario_io.hpp"
 #include "helitrack/io/path_csv.hpp"
+#include "helitrack/study/feasibility.hpp"
 #include "test_util.hpp"
 
 namespace helitrack {
@@ -101,6 +103,13 @@ const CsvCase kBadCsv[] = {
     {"non_monotone", "time_s,x_m,y_m,z_m\n0,0,0,-2\n1,0,0,-2\n1,0,0,-2\n3,0,0,-2\n", "line 4 column time_s"},
     {"too_few", "time_s,x_m,y_m,z_m\n0,0,0,-2\n1,0,0,-2\n2,0,0,-2\n", "3 data rows"},
     {"short_row", "time_s,x_m,y_m,z_m\n0,0,0\n", "line 2: expected 4 values, got 3"},
+    // Rows closer than the spline can resolve, and clocks far from the flight's: refused at the row, not splined.
+    {"rows_too_close", "time_s,x_m,y_m,z_m\n0,0,0,-2\n1e-12,0.02,0,-2\n2e-12,0.04,0,-2\n3e-12,0.06,0,-2\n",
+     "line 3 column time_s: time 1e-12 is 1e-12 s after the previous row; rows must be at least 0.0001 s apart"},
+    {"absurd_first_time", "time_s,x_m,y_m,z_m\n-1e300,0,0,-2\n0,0,0,-2\n1,0,0,-2\n2,0,0,-2\n",
+     "line 2 column time_s: time -1e+300 is outside [-1000000, 1000000] s"},
+    {"absurd_last_time", "time_s,x_m,y_m,z_m\n0,0,0,-2\n1,0,0,-2\n2,0,0,-2\n1e308,0,0,-2\n",
+     "line 5 column time_s: time 1e+308 is outside"},
 };
 
 TEST(TrajectoryConfig, BadPathFilesExitTwoNamingTheRowAndColumn) {
@@ -115,6 +124,41 @@ TEST(TrajectoryConfig, BadPathFilesExitTwoNamingTheRowAndColumn) {
     EXPECT_NE(r.output.find("trajectory.path"), std::string::npos) << c.name << ": " << r.output;
     EXPECT_FALSE(std::filesystem::exists(dir.path() / "out")) << c.name;
   }
+}
+
+// A path whose rows are all closer than the feasibility grid's 10 ms: a 0.58 m smooth step over 30 rows 0.1 ms apart,
+// between two grid samples. The grid alone sees the held ends (peak acceleration 0, "feasible"); the check samples
+// every row interval and finds the ~3e5 m/s^2 the step asks for.
+TEST(TrajectoryConfig, APathWithRowsCloserThanTheGridIsCheckedInEveryRowInterval) {
+  const test::ScratchDir dir("csv_dense");
+  std::string csv = "time_s,x_m,y_m,z_m\n";
+  for (int k = 0; k < 30; ++k)
+    csv += std::to_string(1.0005 + 1e-4 * k) + "," + std::to_string(0.29 * (1.0 - std::cos(kPi * k / 29.0))) +
+           ",0,-2\n";
+  dir.Write("path.csv", csv);
+  const std::string scenario = dir.Write("s.yaml", Scenario("{type: file, path: path.csv}"));
+  const FeasibilityReport report = study::CheckReferenceFeasibility(io::LoadScenario(scenario));
+  EXPECT_FALSE(report.feasible);
+  EXPECT_GT(report.peak_acceleration_mps2, 1e5);
+  EXPECT_GE(report.violation_time_s, 1.0005);
+  EXPECT_LE(report.violation_time_s, 1.0005 + 29e-4);
+  const test::CommandResult r = test::RunCommand(kCli + " run " + scenario + " --out " + (dir.path() / "out").string());
+  EXPECT_EQ(r.exit_code, 2) << r.output;
+  EXPECT_NE(r.output.find("infeasible at t = 1.00 s"), std::string::npos) << r.output;
+  EXPECT_FALSE(std::filesystem::exists(dir.path() / "out"));
+}
+
+// Route times whose sum has no resolution left (1e308 s + 3 s is 1e308 s) name the keys that set them, not a knot.
+TEST(TrajectoryConfig, RouteTimesThatCannotIncreaseNameTheirKeys) {
+  const test::ScratchDir dir("route_times");
+  const std::string route = "type: waypoints, waypoints_ned_m: [[0, 0, -2], [1, 0, -2], [2, 0, -2]]";
+  const std::string late = LoadError(dir, "{" + route + ", segment_times_s: [3, 3], start_time_s: 1e308}");
+  EXPECT_NE(late.find("the time of waypoint 1"), std::string::npos) << late;
+  EXPECT_NE(late.find("trajectory.start_time_s"), std::string::npos) << late;
+  EXPECT_NE(late.find("trajectory.segment_times_s[0]"), std::string::npos) << late;
+  const std::string huge = LoadError(dir, "{" + route + ", segment_times_s: [1e308, 1e308]}");
+  EXPECT_NE(huge.find("the time of waypoint 2, inf s"), std::string::npos) << huge;
+  EXPECT_NE(huge.find("trajectory.segment_times_s[1]"), std::string::npos) << huge;
 }
 
 TEST(TrajectoryConfig, APathThatIsNotARegularFileOrTooLargeIsRefusedBeforeReading) {

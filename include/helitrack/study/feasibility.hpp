@@ -8,8 +8,12 @@
 namespace helitrack::study {
 
 /// The reference against the selected controller's thrust and tilt limits (ControllerConfig::ReferenceLimits,
-/// trajectories/feasibility.hpp), sampled every 10 ms over the flight. Infeasible and not allowed: throws
-/// io::ConfigError (exit 2) with the time and the limit it breaks.
+/// trajectories/feasibility.hpp), sampled every 10 ms over the flight and, where knots (a path file's rows, a route's
+/// waypoints, a yaw schedule's times) are closer than 80 ms, 8 times in each knot interval: no row is stepped over.
+FeasibilityReport CheckReferenceFeasibility(const io::Scenario& scenario);
+
+/// CheckReferenceFeasibility; infeasible and not allowed: throws io::ConfigError (exit 2) with the time and the
+/// limit it breaks.
 FeasibilityReport CheckScenarioFeasibility(const io::Scenario& scenario, bool allow_infeasible);
 
 /// The report as summary.json's "reference_feasibility" object (`flown_infeasible` when it was flown anyway).

@@ -2,12 +2,18 @@
 #include "helitrack/io/kinds/trajectory_kinds.hpp"
 
 #include <algorithm>
+#include <cmath>
+#include <stdexcept>
 
 #include "helitrack/io/config_reader.hpp"
 #include "helitrack/io/path_csv.hpp"
 
 namespace helitrack::io {
 namespace {
+
+// How far the spline may pass from a row, relative to the row's distance from the origin (at least 1 m): far above
+// the solve's rounding on well-spaced rows (below 1e-12, docs/trajectories.md), far below any path's scale.
+constexpr double kPathSplineToleranceM = 1e-6;
 
 // ---- helix: the ascending helix of Section V ------------------------------------------------------------------
 
@@ -93,6 +99,34 @@ std::unique_ptr<Trajectory> MakePirouette(const PirouetteSettings& s) {
 
 // ---- waypoints: minimum-snap route -----------------------------------------------------------------------------
 
+// The route's knot times as WaypointTrajectory sums them, each finite and later than the one before (a start of
+// 1e308 s plus a segment of 3 s is 1e308 s again), named by the keys that set them; then the route is built once,
+// so a solve that fails is bad input naming the section, not a failure at flight time.
+void CheckRouteTimes(const ConfigReader& r, const WaypointSettings& s) {
+  const bool given = !s.segment_times_s.empty();
+  const std::vector<double> durations =
+      given ? s.segment_times_s : AllocateSegmentTimes(s.waypoints_ned_m, s.cruise_speed_mps, s.acceleration_mps2);
+  double time = s.start_time_s;
+  for (std::size_t i = 0; i < durations.size(); ++i) {
+    const double next = time + durations[i];
+    if (!std::isfinite(next) || !(next > time)) {
+      const std::string keys = given ? r.Path("segment_times_s") + "[" + std::to_string(i) + "]"
+                                     : r.Path("cruise_speed_mps") + " and " + r.Path("acceleration_mps2");
+      throw ConfigError("the time of waypoint " + std::to_string(i + 1) + ", " + FormatNumber(next) + " s (from " +
+                        r.Path("start_time_s") + " and " + keys + "), must be finite and after waypoint " +
+                        std::to_string(i) + "'s, " + FormatNumber(time) + " s");
+    }
+    time = next;
+  }
+  try {
+    const WaypointTrajectory route(s);
+  } catch (const std::invalid_argument& e) {
+    throw ConfigError(r.Path("waypoints_ned_m") + " and " +
+                      (given ? r.Path("segment_times_s") : r.Path("cruise_speed_mps")) +
+                      ": the route cannot be built: " + e.what());
+  }
+}
+
 void ReadWaypoints(ConfigReader& r, const TrajectoryReadContext&, WaypointSettings* s) {
   // A scenario's route holds its first waypoint for 1 s by default: the start is a snap discontinuity (rest, then the
   // septic's snap), kept apart from t = 0 where the flight and its initial transient begin.
@@ -104,6 +138,7 @@ void ReadWaypoints(ConfigReader& r, const TrajectoryReadContext&, WaypointSettin
   r.Read("start_time_s", &s->start_time_s);
   r.Read("yaw_rad", &s->yaw_rad);
   ThrowIf(r, ValidateWaypointSettings(*s));
+  CheckRouteTimes(r, *s);
 }
 
 std::unique_ptr<Trajectory> MakeWaypoints(const WaypointSettings& s) {
@@ -111,6 +146,24 @@ std::unique_ptr<Trajectory> MakeWaypoints(const WaypointSettings& s) {
 }
 
 // ---- file: a CSV path ------------------------------------------------------------------------------------------
+
+// The spline through the rows, built once at load: rows it cannot be built through, or does not pass through (a
+// solve that lost its precision), are bad input naming the file and the row, not a failure at flight time.
+void CheckSplinesThroughTheRows(const std::string& key, const PathFileSettings& s) {
+  const std::string where = key + ": path file '" + s.file + "'";
+  try {
+    const SampledPathTrajectory splined(s.samples);
+    for (std::size_t i = 0; i < s.samples.times_s.size(); ++i) {
+      const Vec3& row = s.samples.positions_ned_m[i];
+      const double miss = (splined.Sample(s.samples.times_s[i]).position_ned_m - row).norm();
+      if (!(miss <= kPathSplineToleranceM * std::max(1.0, row.norm())))
+        throw ConfigError(where + ": the spline through the rows misses data row " + std::to_string(i + 1) + " by " +
+                          FormatNumber(miss) + " m (rows too unevenly spaced in time)");
+    }
+  } catch (const std::invalid_argument& e) {
+    throw ConfigError(where + ": the rows cannot be splined: " + e.what());
+  }
+}
 
 void ReadPathFile(ConfigReader& r, const TrajectoryReadContext& context, PathFileSettings* s) {
   std::string file;
@@ -125,6 +178,7 @@ void ReadPathFile(ConfigReader& r, const TrajectoryReadContext& context, PathFil
     throw ConfigError(r.Path("path") + ": " + e.what());
   }
   s->samples.default_yaw_rad = yaw;
+  CheckSplinesThroughTheRows(r.Path("path"), *s);
 }
 
 std::unique_ptr<Trajectory> MakePathFile(const PathFileSettings& s) {
