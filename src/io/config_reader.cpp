@@ -70,16 +70,21 @@ namespace {
 // text, appear once in its mapping, and the text must hold one document.
 class StrictStructureHandler : public YAML::EventHandler {
  public:
-  explicit StrictStructureHandler(std::string source) : source_(std::move(source)) {}
+  StrictStructureHandler(std::string source, SettingOrigins* origins)
+      : source_(std::move(source)), origins_(origins) {}
 
   void OnDocumentStart(const YAML::Mark& mark) override {
     if (++documents_ > 1)
       throw ConfigError(Where(mark) + ": a second YAML document ('---'): a settings file holds one document");
   }
   void OnDocumentEnd() override {}
-  void OnNull(const YAML::Mark& mark, YAML::anchor_t) override { Leaf(mark, nullptr); }
+  void OnNull(const YAML::Mark& mark, YAML::anchor_t) override {
+    RecordValue(mark, false);
+    Leaf(mark, nullptr);
+  }
   void OnAlias(const YAML::Mark& mark, YAML::anchor_t) override {
     if (AtKey()) throw ConfigError(Where(mark) + ": a key must be a plain name, got an alias (*name)");
+    RecordValue(mark, false);
     Leaf(mark, nullptr);
   }
   void OnScalar(const YAML::Mark& mark, const std::string&, YAML::anchor_t, const std::string& value) override {
@@ -89,6 +94,7 @@ class StrictStructureHandler : public YAML::EventHandler {
       throw ConfigError(Where(mark) + ": " + (AtKey() ? "a key" : "the value") +
                         (path.empty() ? std::string() : " of '" + path + "'") + " is not UTF-8 text");
     }
+    RecordValue(mark, false);
     Leaf(mark, &value);
   }
   void OnSequenceStart(const YAML::Mark& mark, const std::string&, YAML::anchor_t, YAML::EmitterStyle::value) override {
@@ -156,6 +162,7 @@ class StrictStructureHandler : public YAML::EventHandler {
     if (AtKey())
       throw ConfigError(Where(mark) + ": a key must be a plain name, got " + (is_map ? "a map" : "a list") +
                         (stack_.size() > 1 ? " (in '" + PathTo("") + "')" : std::string()));
+    RecordValue(mark, is_map);
     Frame f;
     f.is_map = is_map;
     stack_.push_back(std::move(f));
@@ -174,18 +181,42 @@ class StrictStructureHandler : public YAML::EventHandler {
     else ++f.index;
   }
 
+  // The place of the value that starts at `mark`: a mapping's value at its key's line (where a nested group or a
+  // block list begins), a list's element at its own.
+  void RecordValue(const YAML::Mark& mark, bool is_map) {
+    if (origins_ == nullptr || stack_.empty() || AtKey()) return;  // a key is no value
+    std::string path;
+    for (const Frame& f : stack_) {
+      if (f.is_map) {
+        if (!path.empty()) path += '.';
+        path += f.key;
+      } else {
+        path += '[';
+        path += std::to_string(f.index);
+        path += ']';
+      }
+    }
+    const Frame& top = stack_.back();
+    SettingOrigins::Origin origin;
+    origin.source = source_;
+    origin.line = top.is_map && !top.keys.empty() ? top.keys.back().second : mark.line + 1;
+    origin.is_map = is_map;
+    origins_->Record(path, std::move(origin));
+  }
+
   std::string source_;
+  SettingOrigins* origins_;
   int documents_ = 0;
   std::vector<Frame> stack_;
 };
 
 }  // namespace
 
-YAML::Node LoadYamlString(const std::string& text, const std::string& source) {
+YAML::Node LoadYamlString(const std::string& text, const std::string& source, SettingOrigins* origins) {
   try {
     std::istringstream in(text);
     YAML::Parser parser(in);
-    StrictStructureHandler handler(source);
+    StrictStructureHandler handler(source, origins);
     while (parser.HandleNextDocument(handler)) {
     }
     return YAML::Load(text);
@@ -194,7 +225,7 @@ YAML::Node LoadYamlString(const std::string& text, const std::string& source) {
   }
 }
 
-YAML::Node LoadYamlFile(const std::string& path) {
+YAML::Node LoadYamlFile(const std::string& path, SettingOrigins* origins) {
   std::error_code ec;
   if (!std::filesystem::is_regular_file(path, ec)) throw ConfigError("cannot open file '" + path + "'");
   const auto size = std::filesystem::file_size(path, ec);
@@ -206,7 +237,7 @@ YAML::Node LoadYamlFile(const std::string& path) {
   std::stringstream text;
   text << in.rdbuf();
   if (!in) throw ConfigError("cannot read file '" + path + "'");
-  return LoadYamlString(text.str(), path);
+  return LoadYamlString(text.str(), path, origins);
 }
 
 std::pair<std::string, std::string> SplitOverride(const std::string& assignment) {
@@ -255,6 +286,101 @@ void MergeInto(YAML::Node base, const YAML::Node& overlay) {
       base[key] = YAML::Clone(kv.second);
     }
   }
+}
+
+namespace {
+
+// "a.b[2]" -> "a.b", "a.b" -> "a", "a" -> "".
+std::string ParentPath(const std::string& path) {
+  const auto cut = path.find_last_of(".[");
+  return cut == std::string::npos ? std::string() : path.substr(0, cut);
+}
+
+bool IsPathChar(char c) {
+  return std::isalnum(static_cast<unsigned char>(c)) || c == '_' || c == '.' || c == '[' || c == ']';
+}
+
+}  // namespace
+
+void SettingOrigins::Record(const std::string& path, Origin origin) { origins_[path] = std::move(origin); }
+
+void SettingOrigins::ReplaceByOption(const std::string& path, const std::string& source) {
+  for (auto it = origins_.lower_bound(path); it != origins_.end() && it->first.rfind(path, 0) == 0;) {
+    const char next = it->first.size() > path.size() ? it->first[path.size()] : '\0';
+    if (next == '\0' || next == '.' || next == '[') it = origins_.erase(it);
+    else ++it;
+  }
+  Origin origin;
+  origin.source = source;
+  origin.covers_all = true;
+  origins_[path] = std::move(origin);
+}
+
+void SettingOrigins::Graft(const std::string& prefix, const SettingOrigins& file) {
+  for (const auto& [path, origin] : file.origins_) {
+    const std::string full = prefix.empty() ? path : prefix + "." + path;
+    bool overlaid = origins_.count(full) > 0;
+    for (std::string above = ParentPath(full); !overlaid && above.size() > prefix.size(); above = ParentPath(above)) {
+      const auto it = origins_.find(above);
+      overlaid = it != origins_.end() && (!it->second.is_map || it->second.covers_all);
+    }
+    if (!overlaid) origins_[full] = origin;
+  }
+}
+
+const SettingOrigins::Origin* SettingOrigins::Find(const std::string& path) const {
+  if (const auto it = origins_.find(path); it != origins_.end()) return &it->second;
+  // A list element or a key under a value an option gave whole, or an element of a list written in a file.
+  for (std::string above = ParentPath(path); !above.empty(); above = ParentPath(above)) {
+    const auto it = origins_.find(above);
+    if (it == origins_.end()) continue;
+    const bool element_of_list = !it->second.is_map && path[above.size()] == '[';
+    if (it->second.covers_all || element_of_list) return &it->second;
+    return nullptr;
+  }
+  return nullptr;
+}
+
+std::optional<std::string> SettingOrigins::Where(const std::string& path) const {
+  const Origin* origin = Find(path);
+  if (origin == nullptr) return std::nullopt;
+  if (origin->line <= 0) return origin->source;
+  return "'" + origin->source + "' line " + std::to_string(origin->line);
+}
+
+std::string SettingOrigins::Locate(const std::string& message) const {
+  // The words of the message that name settings: runs of [A-Za-z0-9_.[]] starting with a letter (not after a '-',
+  // as in "--set"), without a sentence's full stop. A word without '.' or '[' counts when it is a top-level value,
+  // not a group, whose name may be a word of the sentence ("the controller's period").
+  std::vector<std::pair<std::string, std::string>> places;
+  int unplaced = 0;  // other dotted words: settings no file gave, or file names
+  for (std::size_t i = 0; i < message.size();) {
+    if (!std::isalpha(static_cast<unsigned char>(message[i])) ||
+        (i > 0 && (IsPathChar(message[i - 1]) || message[i - 1] == '-'))) {
+      ++i;
+      continue;
+    }
+    std::size_t end = i;
+    while (end < message.size() && IsPathChar(message[end])) ++end;
+    std::string word = message.substr(i, end - i);
+    i = end;
+    while (!word.empty() && word.back() == '.') word.pop_back();
+    if (std::count(word.begin(), word.end(), '[') != std::count(word.begin(), word.end(), ']'))
+      word = word.substr(0, word.find('['));
+    const bool dotted = word.find_first_of(".[") != std::string::npos;
+    const Origin* origin = Find(word);
+    if (origin == nullptr || (!dotted && origin->is_map)) {
+      unplaced += dotted ? 1 : 0;
+      continue;
+    }
+    const bool seen = std::any_of(places.begin(), places.end(), [&](const auto& p) { return p.first == word; });
+    if (!seen && places.size() < 4) places.emplace_back(word, *Where(word));
+  }
+  if (places.empty()) return message;
+  if (places.size() == 1 && unplaced == 0) return message + " (" + places[0].second + ")";
+  std::string out = message + " (";
+  for (std::size_t k = 0; k < places.size(); ++k) out += (k ? "; " : "") + places[k].first + ": " + places[k].second;
+  return out + ")";
 }
 
 ConfigReader::ConfigReader(YAML::Node node, std::string path, nlohmann::json* resolved)

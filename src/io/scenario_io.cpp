@@ -49,14 +49,15 @@ const std::vector<std::pair<std::string, std::string>> kSimulationFieldsInTheFil
 
 // A section that names a file: the file is the base, the section's other keys overlay it.
 YAML::Node ResolveFileSection(const YAML::Node& section, const fs::path& base_dir, const std::string& name,
-                              std::string* file_used) {
+                              std::string* file_used, SettingOrigins* origins) {
   if (!section || !section.IsMap() || !section["file"]) return section;
   if (!section["file"].IsScalar()) throw ConfigError(FieldError(name + ".file", "a file path", "a list or map"));
   const fs::path file = base_dir / section["file"].Scalar();
   *file_used = file.lexically_normal().string();
   YAML::Node base;
+  SettingOrigins file_origins;
   try {
-    base = LoadYamlFile(*file_used);
+    base = LoadYamlFile(*file_used, &file_origins);
   } catch (const ConfigError& e) {
     throw ConfigError(name + ".file: " + e.what());
   }
@@ -64,6 +65,7 @@ YAML::Node ResolveFileSection(const YAML::Node& section, const fs::path& base_di
   YAML::Node overlay = YAML::Clone(section);
   overlay.remove("file");
   MergeInto(base, overlay);
+  origins->Graft(name, file_origins);
   return base;
 }
 
@@ -104,22 +106,53 @@ void ReadState(ConfigReader r, PlantState* s) {
   r.Finish();
 }
 
-// `path` names the source in messages and gives the default name; file sections resolve against `base_dir`.
+// The controller section replaced by a file an option names (`source`): the section's places go with it.
+void ReplaceControllerOrigins(const std::string& source, SettingOrigins* origins) {
+  origins->ReplaceByOption("controller", source);
+  origins->Record("controller", {source, 0, true, false});
+  origins->Record("controller.file", {source, 0, false, false});
+}
+
 Scenario LoadScenarioFromRoot(YAML::Node root, const std::string& path, const fs::path& base_dir,
-                              const ScenarioLoadOptions& options) {
+                              const ScenarioLoadOptions& options, SettingOrigins* origins);
+
+// `path` names the source in messages and gives the default name; file sections resolve against `base_dir`;
+// `origins` holds the places of the root's values. Every message names the places of the settings it names.
+Scenario LoadLocatedScenario(YAML::Node root, const std::string& path, const fs::path& base_dir,
+                             const ScenarioLoadOptions& options, SettingOrigins origins) {
+  auto shared = std::make_shared<SettingOrigins>(std::move(origins));
+  try {
+    Scenario sc = LoadScenarioFromRoot(std::move(root), path, base_dir, options, shared.get());
+    sc.origins = std::move(shared);
+    return sc;
+  } catch (const ConfigError& e) {
+    throw ConfigError(shared->Locate(e.what()));
+  }
+}
+
+Scenario LoadScenarioFromRoot(YAML::Node root, const std::string& path, const fs::path& base_dir,
+                              const ScenarioLoadOptions& options, SettingOrigins* origins) {
   if (!root.IsMap()) throw ConfigError("scenario '" + path + "': expected a map of settings");
   Scenario sc;
   // The controller rule (docs/extending.md, "Controller overrides"): a controller chosen on the command line
   // replaces the scenario's whole controller section; then every other --set applies, in order.
   std::vector<std::pair<std::string, std::string>> assignments;
   for (const std::string& assignment : options.overrides) assignments.push_back(SplitOverride(assignment));
-  if (!options.controller_file.empty())
+  if (!options.controller_file.empty()) {
     ReplaceControllerSection(root, fs::relative(fs::absolute(options.controller_file), fs::absolute(base_dir)).string(),
                              &sc.notes);
-  for (const auto& [key, value] : assignments)
-    if (key == "controller.file") ReplaceControllerSection(root, value, &sc.notes);
-  for (const auto& [key, value] : assignments)
-    if (key != "controller.file") ApplyOverride(root, key, value);
+    ReplaceControllerOrigins("from the command line's controller file", origins);
+  }
+  for (const auto& [key, value] : assignments) {
+    if (key != "controller.file") continue;
+    ReplaceControllerSection(root, value, &sc.notes);
+    ReplaceControllerOrigins("from --set controller.file", origins);
+  }
+  for (const auto& [key, value] : assignments) {
+    if (key == "controller.file") continue;
+    ApplyOverride(root, key, value);
+    origins->ReplaceByOption(key, "from --set " + key);
+  }
 
   sc.source_path = path;
   sc.name = fs::path(path).stem().string();
@@ -129,7 +162,7 @@ Scenario LoadScenarioFromRoot(YAML::Node root, const std::string& path, const fs
   r.Read("duration_s", &sc.simulation.duration_s);
 
   std::string vehicle_file, controller_file;
-  const YAML::Node vehicle_node = ResolveFileSection(root["vehicle"], base_dir, "vehicle", &vehicle_file);
+  const YAML::Node vehicle_node = ResolveFileSection(root["vehicle"], base_dir, "vehicle", &vehicle_file, origins);
   r.Consume("vehicle");
   {
     ConfigReader vr(vehicle_node ? vehicle_node : YAML::Node(YAML::NodeType::Map), "vehicle",
@@ -143,7 +176,7 @@ Scenario LoadScenarioFromRoot(YAML::Node root, const std::string& path, const fs
   sc.design_vehicle = sc.vehicle;
   if (root["design_vehicle"]) {
     const YAML::Node design_node =
-        ResolveFileSection(root["design_vehicle"], base_dir, "design_vehicle", &design_vehicle_file);
+        ResolveFileSection(root["design_vehicle"], base_dir, "design_vehicle", &design_vehicle_file, origins);
     ConfigReader dvr(design_node, "design_vehicle", &sc.resolved["design_vehicle"]);
     sc.design_vehicle = ReadVehicle(dvr);
     if (!design_vehicle_file.empty()) sc.resolved["design_vehicle"]["file"] = design_vehicle_file;
@@ -209,7 +242,7 @@ Scenario LoadScenarioFromRoot(YAML::Node root, const std::string& path, const fs
   r.Read("divergence_position_error_m", &sc.simulation.divergence_position_error_m);
 
   const YAML::Node controller_node =
-      ResolveFileSection(root["controller"], base_dir, "controller", &controller_file);
+      ResolveFileSection(root["controller"], base_dir, "controller", &controller_file, origins);
   r.Consume("controller");
   {
     ConfigReader cr(controller_node ? controller_node : YAML::Node(YAML::NodeType::Map), "controller",
@@ -251,18 +284,23 @@ Scenario LoadScenarioFromRoot(YAML::Node root, const std::string& path, const fs
 Scenario LoadScenario(const std::string& path, const ScenarioLoadOptions& options) {
   // A bare file name's folder is the working folder: ".", not "" (which std::filesystem cannot make absolute).
   const fs::path folder = fs::path(path).parent_path();
-  return LoadScenarioFromRoot(LoadYamlFile(path), path, folder.empty() ? fs::path(".") : folder, options);
+  SettingOrigins origins;
+  YAML::Node root = LoadYamlFile(path, &origins);
+  return LoadLocatedScenario(std::move(root), path, folder.empty() ? fs::path(".") : folder, options,
+                             std::move(origins));
 }
 
 Scenario LoadScenarioFromText(const std::string& text, const std::string& base_dir, const std::string& source_name,
                               const ScenarioLoadOptions& options) {
-  YAML::Node root;
-  try {
-    root = YAML::Load(text);
-  } catch (const YAML::Exception& e) {
-    throw ConfigError("scenario '" + source_name + "': " + e.what());
-  }
-  return LoadScenarioFromRoot(root, source_name, base_dir.empty() ? fs::path(".") : fs::path(base_dir), options);
+  // The files' strict loader (one document, keys once, UTF-8), which also records the places of the values.
+  SettingOrigins origins;
+  YAML::Node root = LoadYamlString(text, source_name, &origins);
+  return LoadLocatedScenario(std::move(root), source_name, base_dir.empty() ? fs::path(".") : fs::path(base_dir),
+                             options, std::move(origins));
+}
+
+std::string LocateSettings(const Scenario& scenario, const std::string& message) {
+  return scenario.origins ? scenario.origins->Locate(message) : message;
 }
 
 std::unique_ptr<Trajectory> MakeTrajectory(const TrajectoryConfig& c) {

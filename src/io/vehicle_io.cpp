@@ -23,11 +23,12 @@ HelicopterParameters ReadVehicle(ConfigReader& r) {
 }
 
 HelicopterParameters LoadVehicleFile(const std::string& path, nlohmann::json* resolved) {
-  ConfigReader reader(LoadYamlFile(path), "", resolved);
+  SettingOrigins origins;
+  ConfigReader reader(LoadYamlFile(path, &origins), "", resolved);
   try {
     return ReadVehicle(reader);
   } catch (const ConfigError& e) {
-    throw ConfigError("vehicle '" + path + "': " + e.what());
+    throw ConfigError("vehicle '" + path + "': " + origins.Locate(e.what()));
   }
 }
 

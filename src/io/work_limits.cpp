@@ -37,7 +37,24 @@ WorkEstimate EstimateWork(const Scenario& s) {
   return e;
 }
 
+namespace {
+
+void CheckWorkLimitsOf(const Scenario& s, const std::string& lift);
+
+}  // namespace
+
+// The messages name the settings' places (LocateSettings): the limits are checks on values read from files.
 void CheckWorkLimits(const Scenario& s, const std::string& lift) {
+  try {
+    CheckWorkLimitsOf(s, lift);
+  } catch (const ConfigError& e) {
+    throw ConfigError(LocateSettings(s, e.what()));
+  }
+}
+
+namespace {
+
+void CheckWorkLimitsOf(const Scenario& s, const std::string& lift) {
   const WorkEstimate e = EstimateWork(s);
   const double duration = s.simulation.duration_s;
   if (e.plant_steps > kMaxPlantSteps)
@@ -68,6 +85,8 @@ void CheckWorkLimits(const Scenario& s, const std::string& lift) {
     throw ConfigError(fmt::format("controller.outer.qp_max_disk_passes = {} is beyond the limit of {}{}",
                                   o.qp_max_disk_passes, kMaxQpDiskPasses, Beyond(lift)));
 }
+
+}  // namespace
 
 void CheckStudyLimits(const Scenario& s, double flights, const std::string& flights_key, const std::string& lift) {
   CheckWorkLimits(s, lift);

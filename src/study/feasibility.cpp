@@ -74,11 +74,11 @@ FeasibilityReport CheckScenarioFeasibility(const io::Scenario& scenario, bool al
   if (!report.feasible && !allow_infeasible) {
     const char* what = report.violated_limit == "tilt_max_rad" ? "the tilt of the thrust vector it needs"
                                                                 : "the main-rotor thrust it needs";
-    throw io::ConfigError(fmt::format(
+    throw io::ConfigError(io::LocateSettings(scenario, fmt::format(
         "trajectory: infeasible at t = {:.2f} s: {} ({:.4g}) breaks {}{} = {:.4g} (--allow-infeasible flies it "
         "anyway)",
         report.violation_time_s, what, report.violation_value, scenario.controller.ReferenceLimitsKeyPrefix(),
-        report.violated_limit, report.limit_value));
+        report.violated_limit, report.limit_value)));
   }
   return report;
 }

@@ -415,10 +415,13 @@ TEST(ClosedLoop, SinksSubscribedAtTheirOwnRatesSeeEveryNthSample) {
 TEST(ClosedLoop, TheControllerIsDesignedOnTheDesignVehicleAndFliesTheWorld) {
   const std::string scenario = test::ReadFile(test::kPaperScenario);
   const std::string config_dir = test::SourcePath("config");
-  const io::Scenario same = io::LoadScenarioFromText(scenario + "\nduration_s: 2.0\n", config_dir, "same");
+  // (the text is loaded as a file: a second duration_s in it would be a key twice, so the flight is shortened by
+  // an override)
+  const io::Scenario same = io::LoadScenarioFromText(scenario, config_dir, "same", {{"duration_s=2.0"}, ""});
   EXPECT_EQ(same.design_vehicle.mass_kg, same.vehicle.mass_kg);
   const io::Scenario apart = io::LoadScenarioFromText(
-      scenario + "\nduration_s: 2.0\ndesign_vehicle: {file: vehicles/xcell60.yaml, mass_kg: 9.0}\n", config_dir, "apart");
+      scenario + "\ndesign_vehicle: {file: vehicles/xcell60.yaml, mass_kg: 9.0}\n", config_dir, "apart",
+      {{"duration_s=2.0"}, ""});
   EXPECT_EQ(apart.design_vehicle.mass_kg, 9.0);
   EXPECT_EQ(apart.vehicle.mass_kg, same.vehicle.mass_kg);
   // The same as flying by hand a controller designed on the 9 kg vehicle against the scenario's vehicle.

@@ -133,7 +133,7 @@ TEST(ControllerRule, CommandLineControllerKeysApplyToTheControllerFlownInAnyOrde
                      {{"controller.file=controllers/cascaded_pid.yaml", "controller.offset_free=true"}, ""});
     ADD_FAILURE() << "an MPC key was accepted for the PID";
   } catch (const io::ConfigError& e) {
-    EXPECT_EQ(std::string(e.what()), "unknown setting 'controller.offset_free'");
+    EXPECT_EQ(std::string(e.what()), "unknown setting 'controller.offset_free' (from --set controller.offset_free)");
   }
 }
 

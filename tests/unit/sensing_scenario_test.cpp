@@ -43,12 +43,13 @@ TEST(SensingScenario, BadInputNamesTheKey) {
   EXPECT_EQ(LoadError("sensors.profile=standard"), "");
   // The estimator is a kind of its table: an unknown type names every row, a filter on noise-free sensors is refused
   // naming the profiles with noise figures, and the filter's keys are no setting of the perfect estimator.
-  EXPECT_EQ(LoadError("estimator.type=kalman"), "estimator.type must be one of perfect|ekf, got 'kalman'");
+  EXPECT_EQ(LoadError("estimator.type=kalman"),
+            "estimator.type must be one of perfect|ekf, got 'kalman' (from --set estimator.type)");
   const std::string on_perfect = LoadError("sensors.profile=perfect");
   EXPECT_EQ(on_perfect.rfind("estimator.type must be perfect with sensors.profile perfect", 0), 0u) << on_perfect;
   EXPECT_NE(on_perfect.find("rtk|standard"), std::string::npos) << on_perfect;
   EXPECT_EQ(LoadError("estimator.fusion_horizon_s=0.2", test::kPaperScenario),
-            "unknown setting 'estimator.fusion_horizon_s'");
+            "unknown setting 'estimator.fusion_horizon_s' (from --set estimator.fusion_horizon_s)");
   // Exit code 2 from the CLI, the key on stderr, nothing written.
   const std::string out = ::testing::TempDir() + "/sensing_bad_rate";
   const test::CommandResult r = test::RunCommand(std::string(HELITRACK_CLI) + " run " + kRtkScenario + " --out " + out +

@@ -9,10 +9,12 @@
 #include <algorithm>
 #include <cctype>
 #include <filesystem>
+#include <fstream>
 #include <set>
 #include <sstream>
 #include <string>
 #include <vector>
+#include <yaml-cpp/yaml.h>
 
 #include "helitrack/io/config_reader.hpp"
 #include "helitrack/io/scenario_io.hpp"
@@ -158,6 +160,8 @@ TEST_P(SettingsWalk, EveryBadNumberIsAcceptedOrNamedByItsKey) {
         bool names_it = false;
         for (const std::string& word : KeyWords(m, false)) names_it = names_it || word == named || word == setting.key;
         EXPECT_TRUE(names_it) << "--set " << assignment << "\n  answered: " << m;
+        // The value came from the command line, and the message says so.
+        EXPECT_NE(m.find("from --set " + setting.key), std::string::npos) << "--set " << assignment << "\n  answered: " << m;
         // Every scenario-level path it names exists in the file format.
         for (const std::string& word : KeyWords(m, true)) {
           const std::string section = word.substr(0, word.find('.'));
@@ -173,6 +177,124 @@ TEST_P(SettingsWalk, EveryBadNumberIsAcceptedOrNamedByItsKey) {
 
 INSTANTIATE_TEST_SUITE_P(Shipped, SettingsWalk, ::testing::ValuesIn(ShippedConfigurations()),
                          [](const auto& info) { return info.param.name; });
+
+// ---- Every value of every shipped file, made wrong in the file ---------------------------------------------------
+
+// A scalar of a settings file: its dotted path as the messages name it, its line, and where its text stands.
+struct FileValue {
+  std::string path;
+  int line = 0;
+  std::size_t pos = 0, length = 0;  // length 0: the text could not be found (a folded or escaped scalar)
+  bool number = false;
+};
+
+void CollectValues(const YAML::Node& node, const std::string& path, const std::string& text,
+                   std::vector<FileValue>* out) {
+  if (node.IsMap()) {
+    for (const auto& kv : node)
+      CollectValues(kv.second, path.empty() ? kv.first.Scalar() : path + "." + kv.first.Scalar(), text, out);
+  } else if (node.IsSequence()) {
+    for (std::size_t i = 0; i < node.size(); ++i) CollectValues(node[i], path + "[" + std::to_string(i) + "]", text, out);
+  } else if (node.IsScalar()) {
+    FileValue v;
+    v.path = path;
+    v.line = node.Mark().line + 1;
+    v.pos = static_cast<std::size_t>(node.Mark().pos);
+    double number = 0.0;
+    v.number = YAML::convert<double>::decode(node, number);
+    const char first = v.pos < text.size() ? text[v.pos] : '\0';
+    if (first == '"' || first == '\'') {
+      const auto close = text.find(first, v.pos + 1);
+      if (close != std::string::npos) v.length = close - v.pos + 1;
+    } else if (text.compare(v.pos, node.Scalar().size(), node.Scalar()) == 0) {
+      v.length = node.Scalar().size();
+    }
+    out->push_back(v);
+  }
+}
+
+// Every path of a file's settings, groups included: a referenced file's value the scenario overlays is not read.
+void CollectPaths(const YAML::Node& node, const std::string& path, std::set<std::string>* out) {
+  if (!path.empty()) out->insert(path);
+  if (node.IsMap())
+    for (const auto& kv : node) CollectPaths(kv.second, path.empty() ? kv.first.Scalar() : path + "." + kv.first.Scalar(), out);
+}
+
+// Every shipped scenario file: config/*.yaml, config/suite/*.yaml, config/analysis/*.yaml (relative to config/).
+std::vector<std::string> ShippedScenarioFiles() {
+  std::vector<std::string> files;
+  for (const char* folder : {"", "suite", "analysis"})
+    for (const auto& entry : fs::directory_iterator(test::SourcePath("config") + "/" + folder))
+      if (entry.path().extension() == ".yaml")
+        files.push_back(fs::relative(entry.path(), test::SourcePath("config")).string());
+  std::sort(files.begin(), files.end());
+  return files;
+}
+
+class FileSettingsWalk : public ::testing::TestWithParam<std::string> {};
+
+// Each value of the scenario and of the vehicle and controller files it names is replaced in its file by a list
+// (where a number, a text or a flag stands) and, for a number, by a text: the load must fail with one line that
+// names the key as the scenario spells it, the file that holds the value and the value's line.
+TEST_P(FileSettingsWalk, EveryBadValueIsNamedByItsFileKeyAndLine) {
+  const test::ScratchDir dir("file_walk");
+  fs::copy(test::SourcePath("config"), dir.path() / "config", fs::copy_options::recursive);
+  const fs::path scenario = dir.path() / "config" / GetParam();
+  const YAML::Node root = YAML::LoadFile(scenario.string());
+  std::set<std::string> overlaid;
+  CollectPaths(root, "", &overlaid);
+  std::vector<std::pair<std::string, fs::path>> files = {{"", scenario}};  // (section, file)
+  for (const char* section : {"vehicle", "design_vehicle", "controller"})
+    if (root[section] && root[section]["file"])
+      files.emplace_back(section, (scenario.parent_path() / root[section]["file"].Scalar()).lexically_normal());
+
+  int cases = 0, unfound = 0;
+  for (const auto& [section, file] : files) {
+    const std::string text = test::ReadFile(file);
+    std::vector<FileValue> values;
+    CollectValues(YAML::Load(text), "", text, &values);
+    for (const FileValue& v : values) {
+      const std::string key = section.empty() ? v.path : section + "." + v.path;
+      if (!section.empty() && overlaid.count(key)) continue;  // the scenario's own value is the one read
+      if (v.length == 0) {
+        ++unfound;
+        continue;
+      }
+      std::vector<std::string> bad = {"[1, 2]"};
+      if (v.number) bad.push_back("abc");
+      for (const std::string& value : bad) {
+        ++cases;
+        { std::ofstream(file, std::ios::binary | std::ios::trunc) << text.substr(0, v.pos) << value << text.substr(v.pos + v.length); }
+        std::string message = "(loaded)";
+        try {
+          io::LoadScenario(scenario.string());
+        } catch (const io::ConfigError& e) {
+          message = e.what();
+        }
+        const std::string change = file.filename().string() + " line " + std::to_string(v.line) + ": " + key + ": " + value;
+        EXPECT_EQ(message.find('\n'), std::string::npos) << change << ": " << message;
+        bool names_key = false;
+        for (const std::string& word : KeyWords(message, false))
+          names_key = names_key || word == key || key.rfind(word + "[", 0) == 0;
+        EXPECT_TRUE(names_key) << change << "\n  answered: " << message;
+        const std::string place = "'" + file.string() + "' line " + std::to_string(v.line);
+        const auto at = message.find(place);
+        const bool names_place = at != std::string::npos &&
+                                 !std::isdigit(static_cast<unsigned char>(message[std::min(at + place.size(), message.size() - 1)]));
+        EXPECT_TRUE(names_place) << change << "\n  answered: " << message << "\n  expected: " << place;
+      }
+    }
+    std::ofstream(file, std::ios::binary | std::ios::trunc) << text;
+  }
+  EXPECT_GT(cases, 20);
+  EXPECT_EQ(unfound, 0);
+}
+
+INSTANTIATE_TEST_SUITE_P(Shipped, FileSettingsWalk, ::testing::ValuesIn(ShippedScenarioFiles()), [](const auto& info) {
+  std::string name = info.param.substr(0, info.param.size() - 5);
+  std::replace(name.begin(), name.end(), '/', '_');
+  return name;
+});
 
 // The same through the CLI binary: exit code 2 and the one line on stderr, for a setting of each section.
 TEST(SettingsWalkCli, BadSettingsExitTwoNamingTheKey) {

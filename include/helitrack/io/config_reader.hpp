@@ -3,8 +3,9 @@
 // the right type, and every setting used (read or defaulted) is recorded so that results can state the scenario
 // as resolved. Errors are one line that names the dotted path of the offending key, in the one style of every
 // settings message: "KEY must be CONDITION, got VALUE" (FieldError).
-#include <memory>
 #include <cstdint>
+#include <map>
+#include <memory>
 #include <nlohmann/json.hpp>
 #include <optional>
 #include <span>
@@ -28,13 +29,48 @@ class ConfigError : public std::runtime_error {
 /// The largest settings file read [bytes]: scenario, vehicle and controller files are a few kB.
 inline constexpr std::uintmax_t kMaxSettingsFileBytes = 1u << 20;
 
+/// Where the settings of a scenario stand, so that a message about one names its place: each dotted path, as the
+/// messages spell it ("plant.step_s", "trajectory.waypoints_ned_m[2]", "vehicle.mass_kg"), mapped to the file and
+/// line of its value, or to the command-line option that gave it. One table for every message: Locate appends the
+/// places of the settings a message names, whichever check wrote it.
+class SettingOrigins {
+ public:
+  struct Origin {
+    std::string source;    ///< a file name, or the option ("--set plant.step_s", "--controller")
+    int line = 0;          ///< from 1 in a file; 0 for an option
+    bool is_map = false;   ///< a group of settings (its keys have origins of their own)
+    bool covers_all = false;  ///< everything under the path came with it (a --set value)
+  };
+
+  /// Records the place of `path` (replacing any before).
+  void Record(const std::string& path, Origin origin);
+  /// `path` and everything under it now come from `source`, an option (a --set KEY=VALUE, its value parsed whole).
+  void ReplaceByOption(const std::string& path, const std::string& source);
+  /// The origins of a file read for the section `prefix` ("vehicle": `vehicle: {file: ...}`), under that prefix;
+  /// a path this table holds already, or that lies under a value (not a group) this table holds, keeps its own:
+  /// the section's keys overlay the file.
+  void Graft(const std::string& prefix, const SettingOrigins& file);
+  /// The place of `path` ("'FILE' line N", "--set KEY"), or nothing for a setting no file or option gave.
+  std::optional<std::string> Where(const std::string& path) const;
+  /// `message` with the places of the settings it names appended, on the one line: "MESSAGE ('FILE' line N)" for
+  /// one, "MESSAGE (KEY: 'FILE' line N; KEY2: --set KEY2)" for several; unchanged when it names none.
+  std::string Locate(const std::string& message) const;
+
+  bool empty() const { return origins_.empty(); }
+
+ private:
+  const Origin* Find(const std::string& path) const;
+  std::map<std::string, Origin> origins_;
+};
+
 /// Parses a YAML file strictly; a missing, oversized or malformed file is a ConfigError naming it (and the line).
 /// Strict: one document; every mapping key a plain text that appears once in its mapping (a key twice is an
 /// error naming the key, the file and both lines, where yaml-cpp alone would keep the first silently).
-YAML::Node LoadYamlFile(const std::string& path);
+/// `origins` (may be null) receives the place of every value in the file.
+YAML::Node LoadYamlFile(const std::string& path, SettingOrigins* origins = nullptr);
 
 /// LoadYamlFile on a text; `source` names it in messages (a file name, or e.g. "--set KEY").
-YAML::Node LoadYamlString(const std::string& text, const std::string& source);
+YAML::Node LoadYamlString(const std::string& text, const std::string& source, SettingOrigins* origins = nullptr);
 
 /// Sets `root[a][b]...` = value for a dotted path "a.b.c"; the value is parsed as YAML (so "0.5", "true",
 /// "[1, 2, 3]" and "full" all work). The key itself is checked later by the reader (unknown keys are errors).

@@ -12,6 +12,7 @@
 
 #include "helitrack/control/controller.hpp"
 #include "helitrack/control/reference.hpp"
+#include "helitrack/io/config_reader.hpp"
 #include "helitrack/io/kinds/controller_kinds.hpp"
 #include "helitrack/io/kinds/estimator_kinds.hpp"
 #include "helitrack/io/kinds/sensor_kinds.hpp"
@@ -40,6 +41,9 @@ struct Scenario {
   /// What the user should know about how the files and options combined (e.g. scenario settings of a controller
   /// that a command-line controller replaced); one line each, printed by the CLI.
   std::vector<std::string> notes;
+  /// Where each setting was given (file and line, or option), for the messages of later checks (LocateSettings);
+  /// null for a scenario built in code.
+  std::shared_ptr<const SettingOrigins> origins;
 };
 
 /// The force models by the name the files (plant.fidelity) and `helitrack trim --fidelity` give them.
@@ -62,6 +66,10 @@ Scenario LoadScenario(const std::string& path, const ScenarioLoadOptions& option
 /// `base_dir`, and `source_name` names the source in messages and is the default scenario name.
 Scenario LoadScenarioFromText(const std::string& text, const std::string& base_dir, const std::string& source_name,
                               const ScenarioLoadOptions& options = {});
+
+/// `message` with the places of the settings of `scenario` it names (SettingOrigins::Locate), for the checks made
+/// after loading (work limits, feasibility); unchanged for a scenario built in code.
+std::string LocateSettings(const Scenario& scenario, const std::string& message);
 
 /// The trajectory of the kind held in `config` (TrajectoryKinds()).
 std::unique_ptr<Trajectory> MakeTrajectory(const TrajectoryConfig& config);
