@@ -2,6 +2,7 @@
 // CLI11, a large header), then the chosen subcommand's Run* function is called and exceptions become exit codes.
 #include <CLI/CLI.hpp>
 #include <algorithm>
+#include <cmath>
 #include <cstdio>
 #include <exception>
 #include <functional>
@@ -11,6 +12,7 @@
 
 #include "commands.hpp"
 #include "helitrack/io/config_reader.hpp"
+#include "helitrack/io/message_value.hpp"
 #include "helitrack/io/results_io.hpp"
 #include "helitrack/io/scenario_io.hpp"
 
@@ -29,6 +31,51 @@ const CLI::Validator kSeedValidator(
     },
     "UINT64");
 
+// A number with a sign rule, stated in the message with the value as the user wrote it (cut: io::CutValue), where
+// CLI11's own NonNegativeNumber prints its bound, 1.8e308, with all 309 digits.
+CLI::Validator SignedNumberValidator(bool positive) {
+  return CLI::Validator(
+      [positive](std::string& text) -> std::string {
+        std::size_t used = 0;
+        double v = 0.0;
+        try {
+          v = std::stod(text, &used);
+        } catch (const std::exception&) {
+          used = 0;
+        }
+        const bool ok = used != 0 && used == text.size() && std::isfinite(v) && (positive ? v > 0.0 : v >= 0.0);
+        if (ok) return "";
+        return std::string("expected a ") + (positive ? "positive" : "non-negative") + " number, got '" +
+               io::CutValue(text) + "'";
+      },
+      positive ? "POSITIVE" : "NONNEGATIVE");
+}
+const CLI::Validator kNonNegativeNumber = SignedNumberValidator(false);
+const CLI::Validator kPositiveNumber = SignedNumberValidator(true);
+
+// A CLI11 message with every word of more than twice a value's length cut (io::CutValue): CLI11 echoes what it
+// could not use whole ("Could not convert: --samples = <1 MB>"). Twice: a value the validators above already cut
+// stays as they wrote it.
+std::string CutLongWords(const std::string& message) {
+  std::string out;
+  std::size_t i = 0;
+  while (i < message.size()) {
+    const std::size_t end = std::min(message.find(' ', i), message.size());
+    const std::string_view word = std::string_view(message).substr(i, end - i);
+    out += word.size() > 2 * io::kMessageValueChars ? io::CutValue(word) : io::CutValue(word, word.size());
+    if (end < message.size()) out += ' ';
+    i = end + 1;
+  }
+  return out;
+}
+
+// A message on one line whatever it quotes (a file name may hold a line break): breaks escaped, nothing cut.
+std::string OneLine(const std::string& message) {
+  std::string out;
+  for (const char c : message) out += c == '\n' ? std::string("\\n") : c == '\r' ? std::string("\\r") : std::string(1, c);
+  return out;
+}
+
 void AddAllowLargeWork(CLI::App* cmd, bool* allow) {
   cmd->add_flag("--allow-large-work", *allow,
                 "Fly settings beyond the work limits (plant steps, samples, MPC horizons, study size; README)");
@@ -36,7 +83,7 @@ void AddAllowLargeWork(CLI::App* cmd, bool* allow) {
 
 void AddStudyOptions(CLI::App* cmd, int* jobs, bool* quiet) {
   cmd->add_option("--jobs", *jobs, "Flights flown at once, one thread each (0: every core); results do not depend on it")
-      ->check(CLI::NonNegativeNumber)
+      ->check(kNonNegativeNumber)
       ->capture_default_str();
   cmd->add_flag("--quiet", *quiet, "No progress line on stderr and nothing printed on success");
 }
@@ -157,7 +204,7 @@ int RunCli(int argc, char** argv) {
                        "Controller the objective is normalised by (default: the base controller)");
   tune_cmd->add_option("--scale", tune.study.scales, "Model error per sample, KEY=LOW:HIGH, as robustness --scale (repeatable)");
   tune_cmd->add_option("--samples", tune.study.samples, "Monte Carlo samples per scenario (default: 4 with --scale, else 1)")
-      ->check(CLI::PositiveNumber);
+      ->check(kPositiveNumber);
   tune_cmd->add_option("--budget", tune.study.budget, "Objective evaluations in all (each flies every scenario and sample)")
       ->capture_default_str();
   tune_cmd->add_option("--seed", tune.study.seed, "Seed of the samples and of the optimiser")
@@ -168,12 +215,12 @@ int RunCli(int argc, char** argv) {
       ->capture_default_str();
   tune_cmd->add_option("--min-gain-margin-db", tune.study.margins.min_gain_margin_db,
                        "Every candidate's actuator loops at hover keep this gain margin, up and down (docs/margins.md)")
-      ->check(CLI::NonNegativeNumber);
+      ->check(kNonNegativeNumber);
   tune_cmd->add_option("--min-phase-margin-deg", tune.study.margins.min_phase_margin_deg,
                        "... this phase margin [deg] (MIL-F-9490D: 45)")
-      ->check(CLI::NonNegativeNumber);
+      ->check(kNonNegativeNumber);
   tune_cmd->add_option("--min-delay-margin-s", tune.study.margins.min_delay_margin_s, "... this delay margin [s]")
-      ->check(CLI::NonNegativeNumber);
+      ->check(kNonNegativeNumber);
   tune_cmd->add_option("--out", tune.out_dir, "Results folder (default: results/tune_<controller file stem>)");
   AddOverrides(tune_cmd, &tune.study.overrides, "Override a setting of every scenario, KEY=VALUE (repeatable)");
   AddAllowLargeWork(tune_cmd, &tune.allow_large_work);
@@ -222,7 +269,7 @@ int RunCli(int argc, char** argv) {
   } catch (const CLI::CallForVersion& e) {
     return app.exit(e);
   } catch (const CLI::ParseError& e) {
-    std::fprintf(stderr, "helitrack: error: %s (see helitrack --help)\n", e.what());
+    std::fprintf(stderr, "helitrack: error: %s (see helitrack --help)\n", CutLongWords(e.what()).c_str());
     return kExitBadInput;
   }
   try {
@@ -230,16 +277,16 @@ int RunCli(int argc, char** argv) {
       if (command->parsed()) return action();
     }
   } catch (const io::OutputError& e) {  // an output path that may not be written: nothing was flown or written
-    std::fprintf(stderr, "helitrack: error: %s\n", e.what());
+    std::fprintf(stderr, "helitrack: error: %s\n", OneLine(e.what()).c_str());
     return kExitBadInput;
   } catch (const io::ConfigError& e) {
-    std::fprintf(stderr, "helitrack: error: %s\n", e.what());
+    std::fprintf(stderr, "helitrack: error: %s\n", OneLine(e.what()).c_str());
     return kExitBadInput;
   } catch (const std::invalid_argument& e) {  // settings a constructor rejected: still bad input
-    std::fprintf(stderr, "helitrack: error: %s\n", e.what());
+    std::fprintf(stderr, "helitrack: error: %s\n", OneLine(e.what()).c_str());
     return kExitBadInput;
   } catch (const std::exception& e) {
-    std::fprintf(stderr, "helitrack: error: %s\n", e.what());
+    std::fprintf(stderr, "helitrack: error: %s\n", OneLine(e.what()).c_str());
     return kExitRunFailed;
   }
   return kExitBadInput;

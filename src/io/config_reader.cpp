@@ -1,5 +1,6 @@
 #include "helitrack/io/config_reader.hpp"
 
+#include "helitrack/io/message_value.hpp"
 #include "helitrack/math/validation.hpp"
 
 #include <algorithm>
@@ -54,7 +55,7 @@ std::string KeyText(const YAML::Node& key, const std::string& where) {
 }
 
 std::string Describe(const YAML::Node& node) {
-  if (node.IsScalar()) return "'" + node.Scalar() + "'";
+  if (node.IsScalar()) return "'" + CutValue(node.Scalar()) + "'";
   if (node.IsSequence()) return "a list";
   if (node.IsMap()) return "a map";
   return "nothing";
@@ -146,7 +147,7 @@ class StrictStructureHandler : public YAML::EventHandler {
       if (scalar == nullptr) throw ConfigError(Where(mark) + ": a key must be a plain name, got an empty key");
       for (const auto& [key, line] : f.keys) {
         if (key == *scalar)
-          throw ConfigError("'" + source_ + "': key '" + PathTo(key) + "' appears twice, at lines " +
+          throw ConfigError("'" + source_ + "': key '" + CutValue(PathTo(key)) + "' appears twice, at lines " +
                             std::to_string(line) + " and " + std::to_string(mark.line + 1) +
                             " (a key may appear once in a mapping)");
       }
@@ -243,7 +244,7 @@ YAML::Node LoadYamlFile(const std::string& path, SettingOrigins* origins) {
 std::pair<std::string, std::string> SplitOverride(const std::string& assignment) {
   const auto eq = assignment.find('=');
   if (eq == std::string::npos || eq == 0)
-    throw ConfigError("--set expects KEY=VALUE, got '" + assignment + "'");
+    throw ConfigError("--set expects KEY=VALUE, got '" + CutValue(assignment) + "'");
   return {assignment.substr(0, eq), assignment.substr(eq + 1)};
 }
 
@@ -253,26 +254,26 @@ void ApplyOverride(YAML::Node root, const std::string& dotted_path, const std::s
   std::vector<std::string> parts;
   std::stringstream in(dotted_path);
   for (std::string part; std::getline(in, part, '.');) {
-    if (part.empty()) throw ConfigError("--set: malformed key '" + dotted_path + "'");
+    if (part.empty()) throw ConfigError("--set: malformed key '" + CutValue(dotted_path) + "'");
     parts.push_back(part);
   }
   YAML::Node node;
   node.reset(root);
   for (std::size_t i = 0; i + 1 < parts.size(); ++i) {
     if (node[parts[i]] && !node[parts[i]].IsMap())
-      throw ConfigError("--set " + dotted_path + ": '" + parts[i] + "' is not a group of settings");
+      throw ConfigError("--set " + CutValue(dotted_path) + ": '" + CutValue(parts[i]) + "' is not a group of settings");
     YAML::Node child = node[parts[i]];  // creates the map entry when absent
     if (!child.IsMap()) child = YAML::Node(YAML::NodeType::Map);
     node.reset(child);
   }
   YAML::Node parsed;
   try {
-    parsed = LoadYamlString(value, "--set " + dotted_path);
+    parsed = LoadYamlString(value, "--set " + CutValue(dotted_path));
   } catch (const ConfigError& e) {
-    throw ConfigError("--set " + dotted_path + ": cannot parse value '" + value + "': " + e.what());
+    throw ConfigError("--set " + CutValue(dotted_path) + ": cannot parse value '" + CutValue(value) + "': " + e.what());
   }
   if (node[parts.back()] && node[parts.back()].IsMap())
-    throw ConfigError("--set " + dotted_path + ": is a group of settings, not a single value");
+    throw ConfigError("--set " + CutValue(dotted_path) + ": is a group of settings, not a single value");
   node[parts.back()] = parsed;
 }
 
@@ -606,7 +607,9 @@ std::size_t EditDistance(const std::string& a, const std::string& b) {
 }  // namespace
 
 std::optional<std::string> ClosestKey(const std::string& key, const std::vector<std::string>& known) {
-  // Close: at most 2 edits, and fewer than a third of the key's letters (so `x` is not "did you mean `y`").
+  // Close: at most 2 edits, and fewer than a third of the key's letters (so `x` is not "did you mean `y`"). A key
+  // far longer than any setting's name is no typo (and its distance table would take memory in proportion).
+  if (key.size() > 4 * kMessageValueChars) return std::nullopt;
   const std::size_t limit = std::min<std::size_t>(2, std::max<std::size_t>(1, key.size() / 3));
   std::optional<std::string> best;
   std::size_t best_distance = limit + 1;
@@ -632,7 +635,7 @@ void ConfigReader::Finish() const {
     const std::string key = KeyText(kv.first, path_);
     if (std::find(consumed_.begin(), consumed_.end(), key) == consumed_.end()) {
       const std::optional<std::string> close = ClosestKey(key, consumed_);
-      throw ConfigError("unknown setting '" + Path(key) + "'" +
+      throw ConfigError("unknown setting '" + CutValue(Path(key)) + "'" +
                         (close ? " (did you mean '" + Path(*close) + "'?)" : std::string()));
     }
   }

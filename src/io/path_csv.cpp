@@ -8,6 +8,7 @@
 #include <vector>
 
 #include "helitrack/io/config_reader.hpp"
+#include "helitrack/io/message_value.hpp"
 
 namespace helitrack::io {
 namespace {
@@ -63,9 +64,9 @@ PathSamples ReadPathCsv(const std::string& file) {
         std::size_t k = 0;
         while (k < known.size() && known[k] != fields[c]) ++k;
         if (k == known.size())
-          throw ConfigError(where + " column " + std::to_string(c + 1) + ": unknown column '" + fields[c] +
+          throw ConfigError(where + " column " + std::to_string(c + 1) + ": unknown column '" + CutValue(fields[c]) +
                             "' (expected time_s, x_m, y_m, z_m and optionally yaw_rad)");
-        if (column[k] >= 0) throw ConfigError(where + ": column '" + fields[c] + "' appears twice");
+        if (column[k] >= 0) throw ConfigError(where + ": column '" + CutValue(fields[c]) + "' appears twice");
         column[k] = static_cast<int>(c);
       }
       for (std::size_t k = 0; k < 4; ++k)
@@ -86,8 +87,8 @@ PathSamples ReadPathCsv(const std::string& file) {
       } catch (const std::exception&) {
         used = 0;
       }
-      if (used == 0 || used != text.size()) throw ConfigError(at + ": expected a number, got '" + text + "'");
-      if (!std::isfinite(v[k])) throw ConfigError(at + ": expected a finite number, got '" + text + "'");
+      if (used == 0 || used != text.size()) throw ConfigError(at + ": expected a number, got '" + CutValue(text) + "'");
+      if (!std::isfinite(v[k])) throw ConfigError(at + ": expected a finite number, got '" + CutValue(text) + "'");
     }
     if (!(std::abs(v[0]) <= kMaxPathTimeS))
       throw ConfigError(where + " column time_s: time " + text_of(v[0]) + " is outside [-" + text_of(kMaxPathTimeS) +

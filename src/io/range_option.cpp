@@ -8,6 +8,7 @@
 #include <vector>
 
 #include "helitrack/io/config_reader.hpp"
+#include "helitrack/io/message_value.hpp"
 
 namespace helitrack::io {
 
@@ -20,7 +21,7 @@ double ParseFiniteNumber(const std::string& text, const std::string& what) {
     used = 0;
   }
   if (used == 0 || used != text.size() || !std::isfinite(v))
-    throw ConfigError(what + ": '" + text + "' is not a finite number");
+    throw ConfigError(what + ": '" + CutValue(text) + "' is not a finite number");
   return v;
 }
 
@@ -30,10 +31,10 @@ RangeOption ParseRangeOption(const std::string& text, const RangeOptionRules& ru
   const std::string form = rules.log_allowed ? "KEY=LOW:HIGH[:log]" : "KEY=LOW:HIGH";
   const std::size_t eq = text.find('=');
   if (eq == std::string::npos || eq == 0)
-    throw ConfigError(fmt::format("{} '{}': expected {}, e.g. {}", rules.option, text, form, rules.example));
+    throw ConfigError(fmt::format("{} '{}': expected {}, e.g. {}", rules.option, CutValue(text), form, rules.example));
   RangeOption r;
   r.key = text.substr(0, eq);
-  const std::string display = std::string(rules.option) + " " + r.key;
+  const std::string display = std::string(rules.option) + " " + CutValue(r.key);
   std::vector<std::string> parts;
   std::stringstream range(text.substr(eq + 1));
   std::string part;
@@ -41,7 +42,8 @@ RangeOption ParseRangeOption(const std::string& text, const RangeOptionRules& ru
   const bool shape = parts.size() == 2 || (rules.log_allowed && parts.size() == 3 && parts[2] == "log");
   if (!shape)
     throw ConfigError(fmt::format("{}: expected {} after '=', got '{}'", display,
-                                  rules.log_allowed ? "LOW:HIGH or LOW:HIGH:log" : "LOW:HIGH", text.substr(eq + 1)));
+                                  rules.log_allowed ? "LOW:HIGH or LOW:HIGH:log" : "LOW:HIGH",
+                                  CutValue(text.substr(eq + 1))));
   r.low = ParseFiniteNumber(parts[0], display);
   r.high = ParseFiniteNumber(parts[1], display);
   r.log = parts.size() == 3;

@@ -73,7 +73,7 @@ YAML::Node ResolveFileSection(const YAML::Node& section, const fs::path& base_di
 void CheckPlainName(const std::string& name) {
   if (name.empty() || name == "." || name == ".." || name.front() == '.' ||
       name.find_first_of("/\\") != std::string::npos || name.find('\0') != std::string::npos)
-    throw ConfigError("name: '" + name +
+    throw ConfigError("name: '" + CutValue(name) +
                       "' must be a plain folder name (no '/', not '.' or '..', no leading '.'), e.g. name: my_run");
 }
 

@@ -69,6 +69,17 @@ const BadInputCase kBadInputs[] = {
      "duration_s must be a number, got a list (from --set duration_s)"},
     {"unknown_key_line", "duration_s: 3\nplant:\n  stepp_s: 0.001\n", "",
      "unknown setting 'plant.stepp_s' (did you mean 'plant.step_s'?) (plant.stepp_s: 'FILE' line 3)"},
+    // Long values are cut in messages (io::CutValue): at 60 characters, line breaks escaped, the length stated.
+    {"long_set_value", "", "--set \"duration_s=$(head -c 100000 /dev/zero | tr '\\0' x)\"",
+     "duration_s must be a number, got 'xxxxxxxxxxxxxxxxxxxxxxxxxxxxxxxxxxxxxxxxxxxxxxxxxxxxxxxxxxxx... (100000 bytes)'"},
+    {"multi_line_set_value", "", "--set \"duration_s=$(printf '[1,\\n2,\\n3')\"",
+     "--set duration_s: cannot parse value '[1,\\n2,\\n3'"},
+    {"long_option_value", "", "--samples 2 --jobs \"$(head -c 100000 /dev/zero | tr '\\0' 9)\"",
+     "--jobs: expected a non-negative number, got '999999999999999999999999999999999999999999999999999999999999... "
+     "(100000 bytes)'"},
+    {"option_range_bound_not_printed", "", "--samples 2 --jobs -1e999",
+     "--jobs: expected a non-negative number, got '-1e999' (see helitrack --help)"},
+    {"long_cli11_echo", "", "--samples \"$(head -c 100000 /dev/zero | tr '\\0' 7)\"", "7... (100000 bytes)"},
     {"map_for_number", "duration_s: {a: 1}\n", "", "duration_s must be a number, got a map"},
     {"number_for_list", "initial_state: {position_ned_m: 5}\n", "",
      "initial_state.position_ned_m must be a list of 3 numbers, got '5'"},
@@ -129,6 +140,7 @@ TEST_P(BadInput, ExitsTwoNamingTheKeyOrFileAndTouchesNothing) {
   EXPECT_EQ(r.exit_code, 2) << command << "\n" << r.output;
   EXPECT_NE(r.output.find(expected), std::string::npos) << r.output;
   EXPECT_EQ(std::count(r.output.begin(), r.output.end(), '\n'), 1) << r.output;
+  EXPECT_LT(r.output.size(), 600u) << r.output;  // a value echoed is cut, whatever was given
   EXPECT_EQ(r.output.find("bad conversion"), std::string::npos) << r.output;
   EXPECT_EQ(r.output.find("yaml-cpp"), std::string::npos) << r.output;
   EXPECT_EQ(Snapshot(dir.path()), before);

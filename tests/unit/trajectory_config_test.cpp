@@ -126,6 +126,19 @@ TEST(TrajectoryConfig, BadPathFilesExitTwoNamingTheRowAndColumn) {
   }
 }
 
+// A field of 1 MB is echoed cut (io::CutValue): the message stays one short line.
+TEST(TrajectoryConfig, AHugeCsvFieldIsEchoedCut) {
+  const test::ScratchDir dir("csv_huge_field");
+  dir.Write("path.csv", "time_s,x_m,y_m,z_m\n0," + std::string(1000000, 'a') + ",0,-2\n");
+  const std::string scenario = dir.Write("s.yaml", Scenario("{type: file, path: path.csv}"));
+  const test::CommandResult r = test::RunCommand(kCli + " run " + scenario + " --out " + (dir.path() / "out").string());
+  EXPECT_EQ(r.exit_code, 2) << r.output.substr(0, 300);
+  EXPECT_NE(r.output.find("line 2 column x_m: expected a number, got '" + std::string(60, 'a') + "... (1000000 bytes)'"),
+            std::string::npos)
+      << r.output.substr(0, 300);
+  EXPECT_LT(r.output.size(), 600u);
+}
+
 // A path whose rows are all closer than the feasibility grid's 10 ms: a 0.58 m smooth step over 30 rows 0.1 ms apart,
 // between two grid samples. The grid alone sees the held ends (peak acceleration 0, "feasible"); the check samples
 // every row interval and finds the ~3e5 m/s^2 the step asks for.
