@@ -176,6 +176,22 @@ TEST(StrictInput, LoadYamlStringRejectsDuplicatesAtAnyDepthAndAcceptsEqualKeysIn
   }
 }
 
+// The library's own message, not only the CLI's line: a multi-line or huge --set value is echoed escaped and cut.
+TEST(StrictInput, ASetValueIsEchoedOnOneLineAndCut) {
+  for (const std::string& value : {std::string("[1,\n2,\n3"), "[" + std::string(100000, '1')}) {
+    try {
+      io::ApplyOverride(YAML::Node(YAML::NodeType::Map), "duration_s", value);
+      ADD_FAILURE() << "accepted";
+    } catch (const io::ConfigError& e) {
+      const std::string m = e.what();
+      EXPECT_EQ(m.find('\n'), std::string::npos) << m;
+      EXPECT_LT(m.size(), 400u) << m.substr(0, 400);
+      EXPECT_NE(m.find("cannot parse value '" + io::CutValue(value) + "'"), std::string::npos) << m.substr(0, 400);
+    }
+  }
+  EXPECT_EQ(io::CutValue("[1,\n2,\n3"), "[1,\\n2,\\n3");
+}
+
 TEST(StrictInput, OversizedFileIsRefusedUnread) {
   const test::ScratchDir dir("oversized");
   const std::string path = dir.Write("big.yaml", "# " + std::string(io::kMaxSettingsFileBytes, 'x') + "\n");
