@@ -8,6 +8,7 @@
 #include <vector>
 
 #include "helitrack/io/config_reader.hpp"
+#include "helitrack/io/message_value.hpp"
 
 namespace helitrack::io {
 namespace {
@@ -63,9 +64,9 @@ PathSamples ReadPathCsv(const std::string& file) {
         std::size_t k = 0;
         while (k < known.size() && known[k] != fields[c]) ++k;
         if (k == known.size())
-          throw ConfigError(where + " column " + std::to_string(c + 1) + ": unknown column '" + fields[c] +
+          throw ConfigError(where + " column " + std::to_string(c + 1) + ": unknown column '" + CutValue(fields[c]) +
                             "' (expected time_s, x_m, y_m, z_m and optionally yaw_rad)");
-        if (column[k] >= 0) throw ConfigError(where + ": column '" + fields[c] + "' appears twice");
+        if (column[k] >= 0) throw ConfigError(where + ": column '" + CutValue(fields[c]) + "' appears twice");
         column[k] = static_cast<int>(c);
       }
       for (std::size_t k = 0; k < 4; ++k)
@@ -86,12 +87,20 @@ PathSamples ReadPathCsv(const std::string& file) {
       } catch (const std::exception&) {
         used = 0;
       }
-      if (used == 0 || used != text.size()) throw ConfigError(at + ": expected a number, got '" + text + "'");
-      if (!std::isfinite(v[k])) throw ConfigError(at + ": expected a finite number, got '" + text + "'");
+      if (used == 0 || used != text.size()) throw ConfigError(at + ": expected a number, got '" + CutValue(text) + "'");
+      if (!std::isfinite(v[k])) throw ConfigError(at + ": expected a finite number, got '" + CutValue(text) + "'");
     }
+    if (!(std::abs(v[0]) <= kMaxPathTimeS))
+      throw ConfigError(where + " column time_s: time " + text_of(v[0]) + " is outside [-" + text_of(kMaxPathTimeS) +
+                        ", " + text_of(kMaxPathTimeS) + "] s (shift the log's clock to start near 0)");
     if (!samples.times_s.empty() && !(v[0] > samples.times_s.back()))
       throw ConfigError(where + " column time_s: time " + text_of(v[0]) + " does not increase (previous row " +
                         text_of(samples.times_s.back()) + ")");
+    // (the bound less rounding: rows written at exactly 10 kHz differ by 1e-4 s up to the last digit)
+    if (!samples.times_s.empty() && !(v[0] - samples.times_s.back() >= kMinPathRowIntervalS * (1.0 - 1e-9)))
+      throw ConfigError(where + " column time_s: time " + text_of(v[0]) + " is " +
+                        text_of(v[0] - samples.times_s.back()) + " s after the previous row; rows must be at least " +
+                        text_of(kMinPathRowIntervalS) + " s apart (decimate the log)");
     samples.times_s.push_back(v[0]);
     samples.positions_ned_m.emplace_back(v[1], v[2], v[3]);
     if (column[4] >= 0) samples.yaws_rad.push_back(v[4]);

@@ -62,7 +62,24 @@ const BadInputCase kBadInputs[] = {
     {"not_utf8_lead_as_continuation", "name: pa\xc3\xc3per\n", "", "'FILE' line 1: the value of 'name' is not UTF-8"},
     {"utf8_accepted", "name: pa\xc3\xa9per\nduration_s: [1]\n", "", "duration_s must be a number"},
     {"not_utf8_set_value", "", "--set 'name=pa\xffper'", "error: --set name: the value is not UTF-8 text"},
-    {"list_for_number", "duration_s: [1, 2]\n", "", "duration_s must be a number, got a list"},
+    {"list_for_number", "duration_s: [1, 2]\n", "", "duration_s must be a number, got a list ('FILE' line 1)"},
+    {"list_for_nested_number", "plant:\n  fidelity: full\n  step_s: [1]\n", "",
+     "plant.step_s must be a number, got a list ('FILE' line 3)"},
+    {"list_for_number_by_set", "", "--set 'duration_s=[1, 2]'",
+     "duration_s must be a number, got a list (from --set duration_s)"},
+    {"unknown_key_line", "duration_s: 3\nplant:\n  stepp_s: 0.001\n", "",
+     "unknown setting 'plant.stepp_s' (did you mean 'plant.step_s'?) (plant.stepp_s: 'FILE' line 3)"},
+    // Long values are cut in messages (io::CutValue): at 60 characters, line breaks escaped, the length stated.
+    {"long_set_value", "", "--set \"duration_s=$(head -c 100000 /dev/zero | tr '\\0' x)\"",
+     "duration_s must be a number, got 'xxxxxxxxxxxxxxxxxxxxxxxxxxxxxxxxxxxxxxxxxxxxxxxxxxxxxxxxxxxx... (100000 bytes)'"},
+    {"multi_line_set_value", "", "--set \"duration_s=$(printf '[1,\\n2,\\n3')\"",
+     "--set duration_s: cannot parse value '[1,\\n2,\\n3'"},
+    {"long_option_value", "", "--samples 2 --jobs \"$(head -c 100000 /dev/zero | tr '\\0' 9)\"",
+     "--jobs: expected a non-negative number, got '999999999999999999999999999999999999999999999999999999999999... "
+     "(100000 bytes)'"},
+    {"option_range_bound_not_printed", "", "--samples 2 --jobs -1e999",
+     "--jobs: expected a non-negative number, got '-1e999' (see helitrack --help)"},
+    {"long_cli11_echo", "", "--samples \"$(head -c 100000 /dev/zero | tr '\\0' 7)\"", "7... (100000 bytes)"},
     {"map_for_number", "duration_s: {a: 1}\n", "", "duration_s must be a number, got a map"},
     {"number_for_list", "initial_state: {position_ned_m: 5}\n", "",
      "initial_state.position_ned_m must be a list of 3 numbers, got '5'"},
@@ -123,6 +140,7 @@ TEST_P(BadInput, ExitsTwoNamingTheKeyOrFileAndTouchesNothing) {
   EXPECT_EQ(r.exit_code, 2) << command << "\n" << r.output;
   EXPECT_NE(r.output.find(expected), std::string::npos) << r.output;
   EXPECT_EQ(std::count(r.output.begin(), r.output.end(), '\n'), 1) << r.output;
+  EXPECT_LT(r.output.size(), 600u) << r.output;  // a value echoed is cut, whatever was given
   EXPECT_EQ(r.output.find("bad conversion"), std::string::npos) << r.output;
   EXPECT_EQ(r.output.find("yaml-cpp"), std::string::npos) << r.output;
   EXPECT_EQ(Snapshot(dir.path()), before);
@@ -156,6 +174,22 @@ TEST(StrictInput, LoadYamlStringRejectsDuplicatesAtAnyDepthAndAcceptsEqualKeysIn
   } catch (const io::ConfigError& e) {
     EXPECT_STREQ(e.what(), "'f.yaml': key 'a.b' appears twice, at lines 2 and 5 (a key may appear once in a mapping)");
   }
+}
+
+// The library's own message, not only the CLI's line: a multi-line or huge --set value is echoed escaped and cut.
+TEST(StrictInput, ASetValueIsEchoedOnOneLineAndCut) {
+  for (const std::string& value : {std::string("[1,\n2,\n3"), "[" + std::string(100000, '1')}) {
+    try {
+      io::ApplyOverride(YAML::Node(YAML::NodeType::Map), "duration_s", value);
+      ADD_FAILURE() << "accepted";
+    } catch (const io::ConfigError& e) {
+      const std::string m = e.what();
+      EXPECT_EQ(m.find('\n'), std::string::npos) << m;
+      EXPECT_LT(m.size(), 400u) << m.substr(0, 400);
+      EXPECT_NE(m.find("cannot parse value '" + io::CutValue(value) + "'"), std::string::npos) << m.substr(0, 400);
+    }
+  }
+  EXPECT_EQ(io::CutValue("[1,\n2,\n3"), "[1,\\n2,\\n3");
 }
 
 TEST(StrictInput, OversizedFileIsRefusedUnread) {
