@@ -1,7 +1,8 @@
 #!/usr/bin/env python3
-"""The margins table of docs/margins.md: `helitrack analyze --bisect` for every shipped controller on both force
-models at hover, printed as a Markdown table (measured margins of each actuator loop break; the nonlinear flight's
-boundaries beside them).
+"""The margins tables of docs/margins.md: `helitrack analyze --bisect` for every shipped controller on both force
+models at hover, printed as two Markdown tables: the measured margins of each actuator loop break with the nonlinear
+flight's boundaries beside them; the linear model's margins with its agreement with the measurement; its
+closed-loop poles.
 
 Usage: /usr/bin/python3 tools/margins_table.py BUILD_DIR OUT_DIR
 """
@@ -23,7 +24,7 @@ def fmt(value, spec):
 def main():
     build, out = pathlib.Path(sys.argv[1]), pathlib.Path(sys.argv[2])
     root = pathlib.Path(__file__).resolve().parent.parent
-    rows = []
+    rows, linear_rows, pole_rows = [], [], []
     for controller in CONTROLLERS:
         for fidelity in FIDELITIES:
             folder = out / f"{controller}_{fidelity}"
@@ -42,12 +43,41 @@ def main():
                              fmt(m.get("delay_margin_s"), ".4f"), fmt(gains.get("delay_at_instability_s"), ".3f"),
                              fmt(bounds["delay_at_instability_s"], ".3f"),
                              fmt(m.get("disk_margin_alpha"), ".2f"), fmt(m.get("disk_phase_deg"), ".0f")])
+                linear = loop.get("linear") or {}
+                k = linear.get("margins") or {}
+                agree = linear.get("against_measurement") or {}
+                linear_rows.append([controller, fidelity, loop["break"].split(".")[1],
+                                    fmt(k.get("gain_margin_up_db"), ".1f"), fmt(k.get("gain_margin_down_db"), ".1f"),
+                                    fmt(k.get("phase_margin_deg"), ".1f"), fmt(k.get("crossover_hz"), ".2f"),
+                                    fmt(k.get("delay_margin_s"), ".4f"), fmt(k.get("disk_margin_alpha"), ".2f"),
+                                    fmt(k.get("peak_sensitivity"), ".2f"), fmt(agree.get("max_db"), ".2f"),
+                                    fmt(agree.get("max_deg"), ".1f"), str(agree.get("points", 0))])
+            poles = doc["linear_model"].get("poles") or []
+            oscillatory = [p for p in poles if p["s"] is not None and p["s"][1] > 0.0]
+            least = min(oscillatory, key=lambda p: p["damping"]) if oscillatory else None
+            slowest = max((p for p in poles if p["s"] is not None), key=lambda p: p["s"][0], default=None)
+            pole_rows.append([controller, fidelity, str(len(poles)),
+                              "none" if least is None else f'{least["damping"]:.2f} at {least["frequency_hz"]:.2f} Hz',
+                              "none" if slowest is None else f'{slowest["s"][0]:.3f}'])
     header = ["controller", "force model", "loop", "GM up dB", "(nonlinear)", "GM down dB", "(nonlinear)",
               "PM deg", "at Hz", "DM s", "(nonlinear, this channel)", "(nonlinear, all channels)", "disk alpha",
               "disk +-deg"]
     print("| " + " | ".join(header) + " |")
     print("|" + "---|" * len(header))
     for r in rows:
+        print("| " + " | ".join(r) + " |")
+    print()
+    header = ["controller", "force model", "loop", "GM up dB", "GM down dB", "PM deg", "at Hz", "DM s", "disk alpha",
+              "peak abs S", "vs measured: max dB", "max deg", "points"]
+    print("| " + " | ".join(header) + " |")
+    print("|" + "---|" * len(header))
+    for r in linear_rows:
+        print("| " + " | ".join(r) + " |")
+    print()
+    header = ["controller", "force model", "closed-loop poles", "least damped (zeta at Hz)", "slowest Re(s) 1/s"]
+    print("| " + " | ".join(header) + " |")
+    print("|" + "---|" * len(header))
+    for r in pole_rows:
         print("| " + " | ".join(r) + " |")
 
 

@@ -106,22 +106,59 @@ DiscreteSystem ZeroOrderHold(const Eigen::MatrixXd& a, const Eigen::MatrixXd& b,
   return DiscreteSystem{exponential.topLeftCorner(n, n), exponential.topRightCorner(n, m)};
 }
 
-int LinearLoop::Dimension() const {
-  return static_cast<int>(plant_states.size()) + static_cast<int>(controller.front().state.rows());
+int LinearLoop::RegisterLength(int c) const { return delay_periods[c] + (delay_remainder_s[c] > 0.0 ? 1 : 0); }
+
+int LinearLoop::RegisterOffset(int c) const {
+  int offset = static_cast<int>(plant_states.size()) + static_cast<int>(controller.front().state.rows());
+  for (int j = 0; j < c; ++j) offset += RegisterLength(j);
+  return offset;
+}
+
+int LinearLoop::Dimension() const { return RegisterOffset(kRotorInputDimension); }
+
+Eigen::MatrixXd LinearLoop::CommandRows(int phase) const {
+  // c = D C x + H xi, C the measured rows of the plant states.
+  const ControllerLinearisation& k = controller[static_cast<std::size_t>(phase)];
+  Eigen::MatrixXd rows = Eigen::MatrixXd::Zero(kRotorInputDimension, Dimension());
+  rows.leftCols(kMeasured) = k.output_measurement;
+  rows.middleCols(static_cast<Eigen::Index>(plant_states.size()), k.state.rows()) = k.output_state;
+  return rows;
 }
 
 Eigen::MatrixXd LinearLoop::Transition(int phase) const {
-  // x+ = Phi x + Gamma c, c = H xi + D C x, xi+ = F xi + G C x with C the measured rows of the plant states.
+  // x+ = Phi x + sum_c (late_c u_c(k - D_c) + early_c u_c(k - D_c - 1)), u = c (undisturbed); xi+ = F xi + G C x;
+  // each channel's register shifts, its first entry taking u_c(k).
   const ControllerLinearisation& k = controller[static_cast<std::size_t>(phase)];
   const Eigen::Index n = static_cast<Eigen::Index>(plant_states.size()), q = k.state.rows();
-  Eigen::MatrixXd measure = Eigen::MatrixXd::Zero(kMeasured, n);
-  measure.leftCols(kMeasured).setIdentity();
-  Eigen::MatrixXd t(n + q, n + q);
-  t.topLeftCorner(n, n) = plant.transition + plant.input * k.output_measurement * measure;
-  t.topRightCorner(n, q) = plant.input * k.output_state;
-  t.bottomLeftCorner(q, n) = k.measurement * measure;
-  t.bottomRightCorner(q, q) = k.state;
+  const Eigen::MatrixXd commands = CommandRows(phase);
+  Eigen::MatrixXd t = Eigen::MatrixXd::Zero(Dimension(), Dimension());
+  t.topLeftCorner(n, n) = plant.transition;
+  t.block(n, 0, q, kMeasured) = k.measurement;
+  t.block(n, n, q, q) = k.state;
+  for (int c = 0; c < kRotorInputDimension; ++c) {
+    const int length = RegisterLength(c), offset = RegisterOffset(c), d = delay_periods[c];
+    // The command d periods old: this sample's own (d = 0) or register entry d (1-based).
+    if (d == 0) {
+      t.topRows(n) += input_late.col(c) * commands.row(c);
+    } else {
+      t.block(0, offset + d - 1, n, 1) += input_late.col(c);
+    }
+    if (delay_remainder_s[c] > 0.0) t.block(0, offset + d, n, 1) += input_early.col(c);
+    if (length > 0) {
+      t.row(offset) += commands.row(c);
+      for (int j = 1; j < length; ++j) t(offset + j, offset + j - 1) = 1.0;
+    }
+  }
   return t;
+}
+
+Eigen::VectorXd LinearLoop::Injection(int channel) const {
+  // d adds to the command before the delay line: where the undisturbed command enters, d enters.
+  Eigen::VectorXd injection = Eigen::VectorXd::Zero(Dimension());
+  const Eigen::Index n = static_cast<Eigen::Index>(plant_states.size());
+  if (delay_periods[channel] == 0) injection.head(n) = input_late.col(channel);
+  if (RegisterLength(channel) > 0) injection[RegisterOffset(channel)] = 1.0;
+  return injection;
 }
 
 Eigen::MatrixXd LinearLoop::ScheduleTransition() const {
@@ -135,11 +172,6 @@ LinearLoop LineariseLoop(const io::Scenario& scenario, const LinearisationSettin
   if (sim.sensing.Active()) {
     throw std::invalid_argument("linear model: sensing is on (sensors.profile " + scenario.sensor_profile +
                                 "); the linear loop is of perfect feedback: set sensors.profile=perfect");
-  }
-  if (sim.actuators.delay_s != 0.0 || !sim.actuators.channel_delay_s.isZero(0.0)) {
-    throw std::invalid_argument(
-        "linear model: plant.actuator_delay_s and plant.actuator_channel_delay_s must be 0 (the delay margin is the "
-        "linear answer to a delay)");
   }
   io::ScenarioFlight flight(scenario);
   ClosedLoop& closed = flight.loop();
@@ -172,7 +204,26 @@ LinearLoop LineariseLoop(const io::Scenario& scenario, const LinearisationSettin
     for (Eigen::Index j = 0; j < n; ++j) a(i, j) = jacobians.state(loop.plant_states[i], loop.plant_states[j]);
     b.row(i) = jacobians.input.row(loop.plant_states[i]);
   }
-  loop.plant = ZeroOrderHold(a, b * sim.actuators.effectiveness.asDiagonal(), loop.period_s);
+  const Eigen::MatrixXd b_applied = b * sim.actuators.effectiveness.asDiagonal();
+  loop.plant = ZeroOrderHold(a, b_applied, loop.period_s);
+  // Each channel's delay on the plant-step grid (the ring of ClosedLoop), split into whole periods and a remainder.
+  const long steps_per_period = closed.steps_per_sample();
+  loop.input_late = loop.plant.input;
+  loop.input_early = Eigen::MatrixXd::Zero(n, kRotorInputDimension);
+  for (int c = 0; c < kRotorInputDimension; ++c) {
+    const long steps = closed.delay_steps(c);
+    loop.delay_periods[c] = static_cast<int>(steps / steps_per_period);
+    const double remainder = static_cast<double>(steps % steps_per_period) * closed.plant_step_s();
+    loop.delay_remainder_s[c] = remainder;
+    if (remainder > 0.0) {
+      // Over [0, r) the older command, then the newer over [r, T):
+      // early = exp(A (T - r)) Gamma(r), late = Gamma(T - r).
+      const DiscreteSystem first = ZeroOrderHold(a, b_applied.col(c), remainder);
+      const DiscreteSystem rest = ZeroOrderHold(a, b_applied.col(c), loop.period_s - remainder);
+      loop.input_early.col(c) = rest.transition * first.input;
+      loop.input_late.col(c) = rest.input;
+    }
+  }
 
   // The controller, by central differences about its state at each sample of the schedule: from the settled state,
   // stepped on the operating point's measurement to phase 0, then once per phase.
@@ -224,19 +275,14 @@ std::vector<std::complex<double>> BrokenLoopResponse(const LinearLoop& loop, int
   }
   using Complex = std::complex<double>;
   const int big_n = loop.schedule_length;
-  const Eigen::Index dim = loop.Dimension(), n = static_cast<Eigen::Index>(loop.plant_states.size());
+  const Eigen::Index dim = loop.Dimension();
   std::vector<Eigen::MatrixXd> transitions;
-  std::vector<Eigen::RowVectorXd> command_rows;  // c_channel = row z at each phase
+  std::vector<Eigen::RowVectorXd> command_rows;  // the channel's command, a row on the loop's state at each phase
   for (int k = 0; k < big_n; ++k) {
     transitions.push_back(loop.Transition(k));
-    const ControllerLinearisation& lin = loop.controller[static_cast<std::size_t>(k)];
-    Eigen::RowVectorXd row = Eigen::RowVectorXd::Zero(dim);
-    row.head(kMeasured) = lin.output_measurement.row(channel);
-    row.tail(lin.state.rows()) = lin.output_state.row(channel);
-    command_rows.push_back(row);
+    command_rows.push_back(loop.CommandRows(k).row(channel));
   }
-  Eigen::VectorXd injection = Eigen::VectorXd::Zero(dim);  // d enters the plant as the channel's command does
-  injection.head(n) = loop.plant.input.col(channel);
+  const Eigen::VectorXd injection = loop.Injection(channel);
   const Eigen::MatrixXd monodromy = loop.ScheduleTransition();
   // w_k = A_{N-1} ... A_{k+1} B: the injection of sample k carried to the end of the schedule.
   std::vector<Eigen::VectorXd> carried(static_cast<std::size_t>(big_n));
@@ -269,6 +315,22 @@ std::vector<std::complex<double>> BrokenLoopResponse(const LinearLoop& loop, int
     response.push_back(-t_dc / (1.0 + t_dc));  // L = -T_dc / T_du, T_du = 1 + T_dc
   }
   return response;
+}
+
+ResponseAgreement CompareOverCrossoverDecade(const FrequencyResponse& measured,
+                                             std::span<const std::complex<double>> model, double crossover_hz,
+                                             double min_coherence) {
+  ResponseAgreement agreement;
+  const double low = crossover_hz / std::sqrt(10.0), high = crossover_hz * std::sqrt(10.0);
+  for (std::size_t i = 0; i < measured.size() && i < model.size(); ++i) {
+    const double f = measured.frequency_hz[i];
+    if (measured.coherence[i] < min_coherence || f < low || f > high) continue;
+    const std::complex<double> ratio = model[i] / measured.response[i];
+    agreement.max_db = std::max(agreement.max_db, std::abs(20.0 * std::log10(std::abs(ratio))));
+    agreement.max_deg = std::max(agreement.max_deg, std::abs(std::arg(ratio)) * 180.0 / kPi);
+    ++agreement.points;
+  }
+  return agreement;
 }
 
 std::vector<ClosedLoopPole> ClosedLoopPoles(const LinearLoop& loop) {

@@ -196,6 +196,39 @@ nlohmann::json MarginsToJson(const LoopMargins& m) {
           {"peak_complementary_sensitivity", m.peak_complementary}};
 }
 
+double DefaultChirpMagnitude(InjectionPoint point) {
+  switch (point) {
+    case P::kActuatorThrustMain: return 0.8;  // N: 1 % of the hover thrust
+    case P::kActuatorThrustTail: return 0.1;  // N
+    default: return 0.005;                    // rad: 0.3 deg of rotor tilt or of the attitude command
+  }
+}
+
+nlohmann::json BodeToJson(const std::vector<double>& frequency_hz, const std::vector<std::complex<double>>& loop,
+                          const std::optional<double>& crossover_hz) {
+  std::vector<double> phase = UnwrappedPhase(loop);
+  // Unwrapped from wherever the grid starts; shifted by whole turns so that the phase at the gain crossover (or at
+  // the first point) lies in (-360, 0] deg, where a Bode or Nichols chart reads its margins against -180.
+  if (!phase.empty()) {
+    double at = phase.front();
+    if (crossover_hz) {
+      for (std::size_t k = 0; k + 1 < loop.size(); ++k)
+        if (frequency_hz[k + 1] >= *crossover_hz) {
+          at = phase[k];
+          break;
+        }
+    }
+    const double turns = std::ceil(at / (2.0 * kPi));
+    for (double& p : phase) p -= turns * 2.0 * kPi;
+  }
+  nlohmann::json mag = nlohmann::json::array(), ph = nlohmann::json::array();
+  for (std::size_t k = 0; k < loop.size(); ++k) {
+    mag.push_back(20.0 * std::log10(std::abs(loop[k])));
+    ph.push_back(phase[k] * 180.0 / kPi);
+  }
+  return {{"frequency_hz", frequency_hz}, {"magnitude_db", mag}, {"phase_deg", ph}};
+}
+
 nlohmann::json LoopMeasurementToJson(const LoopMeasurement& m) {
   nlohmann::json j;
   j["break"] = std::string(InjectionPointName(m.point));
@@ -203,30 +236,8 @@ nlohmann::json LoopMeasurementToJson(const LoopMeasurement& m) {
   j["failure_reason"] = m.failure_reason;
   j["coherent_points"] = m.coherent_points;
   j["margins"] = m.coherent_points >= 2 ? MarginsToJson(m.margins) : nlohmann::json();
-  std::vector<double> phase = UnwrappedPhase(m.loop.response);
-  // Unwrapped from wherever the grid starts; shifted by whole turns so that the phase at the gain crossover (or at
-  // the first point) lies in (-360, 0] deg, where a Bode or Nichols chart reads its margins against -180.
-  if (!phase.empty()) {
-    double at = phase.front();
-    if (m.margins.crossover_hz) {
-      for (std::size_t k = 0; k + 1 < m.loop.size(); ++k)
-        if (m.loop.frequency_hz[k + 1] >= *m.margins.crossover_hz) {
-          at = phase[k];
-          break;
-        }
-    }
-    const double turns = std::ceil(at / (2.0 * 3.14159265358979323846)) ;
-    for (double& p : phase) p -= turns * 2.0 * 3.14159265358979323846;
-  }
-  nlohmann::json f = nlohmann::json::array(), mag = nlohmann::json::array(), ph = nlohmann::json::array(),
-                 coh = nlohmann::json::array();
-  for (std::size_t k = 0; k < m.loop.size(); ++k) {
-    f.push_back(m.loop.frequency_hz[k]);
-    mag.push_back(20.0 * std::log10(std::abs(m.loop.response[k])));
-    ph.push_back(phase[k] * 180.0 / 3.14159265358979323846);
-    coh.push_back(m.loop.coherence[k]);
-  }
-  j["response"] = {{"frequency_hz", f}, {"magnitude_db", mag}, {"phase_deg", ph}, {"coherence", coh}};
+  j["response"] = BodeToJson(m.loop.frequency_hz, m.loop.response, m.margins.crossover_hz);
+  j["response"]["coherence"] = m.loop.coherence;
   return j;
 }
 

@@ -177,10 +177,7 @@ void MeasureCandidateMargins(const io::Scenario& scenario, const MarginRequireme
                                      InjectionPoint::kActuatorTiltLon, InjectionPoint::kActuatorTiltLat}) {
     analysis::SweepSettings sweep;
     sweep.point = point;
-    // Amplitudes of `helitrack analyze` (docs/margins.md): small against the trim and the limits.
-    sweep.chirp.magnitude = point == InjectionPoint::kActuatorThrustMain   ? 0.8
-                            : point == InjectionPoint::kActuatorThrustTail ? 0.1
-                                                                           : 0.005;
+    sweep.chirp.magnitude = analysis::DefaultChirpMagnitude(point);  // as `helitrack analyze` (docs/margins.md)
     sweep.chirp.start_frequency_hz = 0.05;
     sweep.chirp.stop_frequency_hz = 20.0;
     sweep.chirp.sweep_s = 60.0;

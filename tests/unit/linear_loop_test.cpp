@@ -39,19 +39,15 @@ TEST(LinearLoop, TheZeroOrderHoldOfADoubleIntegratorAndOfALagIsTheirClosedForm) 
   EXPECT_NEAR(lag.input(0, 0), 1.0 - std::exp(-t / tau), 1e-15);
 }
 
-struct Comparison {
-  double max_db = 0.0, max_deg = 0.0;
-  int points = 0;
-};
-
-// The linear model's broken-loop response against the measured one, at the measured frequencies with coherence of
-// at least 0.9 within the decade about the crossover (f_c / sqrt 10 to f_c sqrt 10).
-Comparison CompareWithSweep(const io::Scenario& hover, const LinearLoop& linear, InjectionPoint point, int channel) {
+// The linear model's broken-loop response against the one measured by analyze's default sweep, over the decade
+// about the linear model's crossover.
+ResponseAgreement CompareWithSweep(const io::Scenario& hover, const LinearLoop& linear, InjectionPoint point,
+                                   int channel) {
   io::Scenario sweep_flight = hover;
   sweep_flight.simulation.duration_s = 126.0;
   SweepSettings sweep;  // analyze's default sweep: 0.05-20 Hz over 120 s
   sweep.point = point;
-  sweep.chirp.magnitude = channel == 0 ? 0.8 : (channel == 1 ? 0.1 : 0.005);
+  sweep.chirp.magnitude = DefaultChirpMagnitude(point);
   sweep.chirp.start_frequency_hz = 0.05;
   sweep.chirp.stop_frequency_hz = 20.0;
   sweep.chirp.sweep_s = 120.0;
@@ -60,19 +56,8 @@ Comparison CompareWithSweep(const io::Scenario& hover, const LinearLoop& linear,
   EXPECT_FALSE(m.flight_failed) << m.failure_reason;
   const std::vector<std::complex<double>> l = BrokenLoopResponse(linear, channel, m.loop.frequency_hz);
   const LoopMargins margins = MarginsOf(m.loop.frequency_hz, l);
-  Comparison c;
-  if (!margins.crossover_hz) return c;
-  const double fc = *margins.crossover_hz;
-  for (std::size_t i = 0; i < m.loop.size(); ++i) {
-    const double f = m.loop.frequency_hz[i];
-    if (m.loop.coherence[i] < 0.9 || f < fc / std::sqrt(10.0) || f > fc * std::sqrt(10.0)) continue;
-    const double db = 20.0 * std::log10(std::abs(l[i]) / std::abs(m.loop.response[i]));
-    const double deg = std::arg(l[i] / m.loop.response[i]) * 180.0 / kPi;
-    c.max_db = std::max(c.max_db, std::abs(db));
-    c.max_deg = std::max(c.max_deg, std::abs(deg));
-    ++c.points;
-  }
-  return c;
+  if (!margins.crossover_hz) return {};
+  return CompareOverCrossoverDecade(m.loop, l, *margins.crossover_hz);
 }
 
 TEST(LinearLoop, TheLinearisedLoopMatchesTheSweepOfTheNonlinearLoopOverTheCrossoverDecade) {
@@ -93,7 +78,7 @@ TEST(LinearLoop, TheLinearisedLoopMatchesTheSweepOfTheNonlinearLoopOverTheCrosso
                                          std::pair{InjectionPoint::kActuatorTiltLat, 3},
                                          std::pair{InjectionPoint::kActuatorThrustMain, 0},
                                          std::pair{InjectionPoint::kActuatorThrustTail, 1}}) {
-      const Comparison c = CompareWithSweep(hover, linear, point, channel);
+      const ResponseAgreement c = CompareWithSweep(hover, linear, point, channel);
       std::cout << "[ measured ] " << k.controller << " " << k.fidelity << " channel " << channel << ": "
                 << c.points << " points, max " << c.max_db << " dB, " << c.max_deg << " deg\n";
       EXPECT_GE(c.points, 5);
@@ -150,10 +135,54 @@ TEST(LinearLoop, EveryShippedControllerIsStableAtHoverAndItsLimitsAreInactive) {
   }
 }
 
+// The smallest delay of channel `channel` alone (whole plant steps, to 0.3 s) at which the linear loop has a pole
+// outside the unit circle.
+double LinearDelayAtInstability(const io::Scenario& hover, int channel) {
+  const double step = hover.simulation.plant_step_s;
+  long stable = 0, unstable = static_cast<long>(std::lround(0.3 / step));
+  while (unstable - stable > 1) {
+    const long mid = (stable + unstable) / 2;
+    io::Scenario delayed = hover;
+    delayed.simulation.actuators.channel_delay_s[channel] = static_cast<double>(mid) * step;
+    (LargestPoleRadius(LineariseLoop(delayed)) < 1.0 ? stable : unstable) = mid;
+  }
+  return static_cast<double>(unstable) * step;
+}
+
+TEST(LinearLoop, TheDelayMarginOfTheBrokenLoopIsTheDelayAtWhichAPoleLeavesTheUnitCircle) {
+  // A transport delay of one channel in the linear model (whole periods as delayed-command states, the remainder as
+  // a split hold) against the delay margin PM / w_c of that channel's broken loop: two computations that share only
+  // the linearisation. They agree to the bisection's resolution (one plant step) for the single-rate PID and for the
+  // multirate MPC + backstepping, whose broken loop is the excitation-frequency component of a periodic system: the
+  // harmonics of its 20 Hz schedule carry too little to move the boundary.
+  for (const char* controller : {"cascaded_pid", "mpc_backstepping_paper"}) {
+    const io::Scenario hover = HoverOperatingPoint(io::LoadScenario(
+        test::SourcePath("config/analysis/hover_paper.yaml"),
+        {{std::string("controller.file=../controllers/") + controller + ".yaml"}, ""}));
+    const LinearLoop nominal = LineariseLoop(hover);
+    const std::vector<double> f = LogFrequencies(0.05, 50.0, 2000);
+    for (const int channel : {2, 3}) {
+      const LoopMargins margins = MarginsOf(f, BrokenLoopResponse(nominal, channel, f));
+      ASSERT_TRUE(margins.delay_margin_s.has_value());
+      const double boundary = LinearDelayAtInstability(hover, channel);
+      std::cout << "[ measured ] " << controller << " channel " << channel << ": delay margin "
+                << *margins.delay_margin_s << " s (broken loop), " << boundary << " s (poles, this channel alone)\n";
+      // The first unstable whole plant step lies in [DM, DM + h).
+      EXPECT_GE(boundary, *margins.delay_margin_s) << controller;
+      EXPECT_LT(boundary, *margins.delay_margin_s + hover.simulation.plant_step_s) << controller;
+    }
+  }
+}
+
 TEST(LinearLoop, ALoopItCannotLineariseIsRefusedNamingWhy) {
-  io::Scenario hover = HoverOperatingPoint(io::LoadScenario(test::SourcePath("config/analysis/hover_paper.yaml")));
-  hover.simulation.actuators.delay_s = 0.01;
-  EXPECT_THROW(LineariseLoop(hover), std::invalid_argument);
+  const io::Scenario sensed = HoverOperatingPoint(io::LoadScenario(
+      test::SourcePath("config/analysis/hover_paper.yaml"), {{"sensors.profile=rtk"}, ""}));
+  try {
+    LineariseLoop(sensed);
+    ADD_FAILURE() << "a loop with sensing was linearised";
+  } catch (const std::invalid_argument& e) {
+    EXPECT_NE(std::string(e.what()).find("sensors.profile"), std::string::npos) << e.what();
+  }
   EXPECT_THROW(BrokenLoopResponse(LineariseLoop(HoverOperatingPoint(io::LoadScenario(
                                       test::SourcePath("config/analysis/hover_paper.yaml")))),
                                   4, std::vector<double>{1.0}),

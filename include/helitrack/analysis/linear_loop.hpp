@@ -11,6 +11,7 @@
 
 #include <Eigen/Core>
 
+#include "helitrack/analysis/spectral.hpp"
 #include "helitrack/io/scenario_io.hpp"
 #include "helitrack/model/plant_state.hpp"
 #include "helitrack/model/rotor_inputs.hpp"
@@ -38,6 +39,13 @@ struct LinearLoop {
   int schedule_length = 1;       ///< N: samples of the controller's multirate schedule (1: single-rate)
   std::vector<int> plant_states; ///< the plant states the options use, as indices into PlantStateAsVector
   DiscreteSystem plant;          ///< on those states, inputs (T_M, T_T, a, b) as the servos receive them
+  /// The transport delay of each channel (T_M, T_T, a, b; plant.actuator_delay_s + actuator_channel_delay_s) as
+  /// whole controller periods D and a remainder r: over a period the channel's hold is the command D + 1 periods old
+  /// for its first r, and D periods old for the rest, input_early and input_late (plant.input when there is no
+  /// delay). The old commands are states of the loop, a register per delayed channel.
+  Eigen::Array4i delay_periods = Eigen::Array4i::Zero();
+  Eigen::Array4d delay_remainder_s = Eigen::Array4d::Zero();
+  Eigen::MatrixXd input_early, input_late;
   std::vector<ControllerLinearisation> controller;  ///< one per sample of the schedule, from phase 0
   PlantState operating_state;    ///< the plant at the operating point
   RotorInputs operating_inputs;  ///< the command there
@@ -45,12 +53,21 @@ struct LinearLoop {
   /// the point is on, not the loop with the limit inactive.
   bool saturated_at_point = false;
 
-  /// Dimension of the loop's state: plant states plus the controller's.
+  /// Dimension of the loop's state: plant states, the controller's, the delayed commands.
   [[nodiscard]] int Dimension() const;
-  /// The loop's transition over sample k of the schedule (from phase k to k + 1), on (plant states, xi).
+  /// The loop's transition over sample k of the schedule (from phase k to k + 1), on (plant states, xi, delayed
+  /// commands), with the commands entering the delay line undisturbed.
   [[nodiscard]] Eigen::MatrixXd Transition(int phase) const;
+  /// The commands (T_M, T_T, a, b) the controller sends at sample k, as rows on the loop's state.
+  [[nodiscard]] Eigen::MatrixXd CommandRows(int phase) const;
+  /// Where a disturbance added to channel c's command (before the delay line) enters the loop's state.
+  [[nodiscard]] Eigen::VectorXd Injection(int channel) const;
   /// The transition over one whole schedule (the monodromy matrix): its eigenvalues are the closed-loop poles.
   [[nodiscard]] Eigen::MatrixXd ScheduleTransition() const;
+
+ private:
+  [[nodiscard]] int RegisterLength(int channel) const;
+  [[nodiscard]] int RegisterOffset(int channel) const;
 };
 
 struct LinearisationSettings {
@@ -59,8 +76,9 @@ struct LinearisationSettings {
 };
 
 /// Flies `scenario` (an operating-point scenario, e.g. HoverOperatingPoint's) for settle_s and linearises the loop
-/// there. Throws std::invalid_argument when the loop cannot be linearised as it is set: sensing on (the model is of
-/// perfect feedback), a transport delay, a flight that fails while it settles.
+/// there, with the scenario's transport delays and actuator effectiveness. Throws std::invalid_argument when the loop
+/// cannot be linearised as it is set: sensing on (the model is of perfect feedback), a flight that fails while it
+/// settles.
 LinearLoop LineariseLoop(const io::Scenario& scenario, const LinearisationSettings& settings = {});
 
 /// The broken-loop response at actuator channel `channel` (0-3: T_M, T_T, a, b) with the other channels closed, at
@@ -69,6 +87,18 @@ LinearLoop LineariseLoop(const io::Scenario& scenario, const LinearisationSettin
 /// sweep estimate: analysis/loop_break.hpp). For a single-rate loop this is the usual L(e^{j w T}).
 std::vector<std::complex<double>> BrokenLoopResponse(const LinearLoop& loop, int channel,
                                                      std::span<const double> frequency_hz);
+
+/// How far a linear model's response is from a measured one: the largest magnitude and phase differences at the
+/// measured frequencies with coherence of at least `min_coherence` within the decade about `crossover_hz` (from
+/// f_c / sqrt(10) to f_c sqrt(10)); `points` is how many such frequencies there were.
+struct ResponseAgreement {
+  double max_db = 0.0;
+  double max_deg = 0.0;
+  int points = 0;
+};
+ResponseAgreement CompareOverCrossoverDecade(const FrequencyResponse& measured,
+                                             std::span<const std::complex<double>> model, double crossover_hz,
+                                             double min_coherence = 0.9);
 
 /// A closed-loop pole: z an eigenvalue of the schedule's transition, s = ln(z) / (N T) its continuous equivalent.
 struct ClosedLoopPole {

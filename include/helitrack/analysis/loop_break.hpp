@@ -81,6 +81,16 @@ std::optional<double> EffectivenessAtInstability(const io::Scenario& scenario, c
 /// The measurement as JSON: the margins (null where none) and the response (frequency, magnitude in dB, phase in
 /// degrees unwrapped, coherence).
 nlohmann::json LoopMeasurementToJson(const LoopMeasurement& measurement);
+
+/// A response as a Bode plot reads it: frequency, magnitude in dB, phase in degrees unwrapped and shifted by whole
+/// turns so that the phase at the crossover (or the first point) lies in (-360, 0].
+nlohmann::json BodeToJson(const std::vector<double>& frequency_hz, const std::vector<std::complex<double>>& loop,
+                          const std::optional<double>& crossover_hz);
+
+/// The chirp amplitude `analyze` and the tuner's margin check inject at a break point: small against the hover trim
+/// and the limits (1 % of the hover thrust on T_M, 0.1 N on T_T, 0.3 deg of rotor tilt or attitude command), large
+/// against nothing (the simulation has no noise).
+double DefaultChirpMagnitude(InjectionPoint point);
 nlohmann::json MarginsToJson(const LoopMargins& margins);
 
 }  // namespace helitrack::analysis

@@ -32,7 +32,12 @@ inline std::string CutValue(std::string_view value, std::size_t max_chars = kMes
       out += static_cast<char>(c);
     }
   }
-  if (i < value.size()) out += "... (" + std::to_string(value.size()) + " bytes)";
+  if (i < value.size()) {
+    // Appended piece by piece: GCC 12 warns falsely (-Wrestrict) on a literal + std::string temporary at -O3.
+    out += "... (";
+    out += std::to_string(value.size());
+    out += " bytes)";
+  }
   return out;
 }
 
