@@ -124,6 +124,9 @@ set_target_properties(helitrack_cli PROPERTIES OUTPUT_NAME helitrack)
 target_compile_definitions(helitrack_cli PRIVATE HELITRACK_VERSION="${PROJECT_VERSION}")
 target_link_libraries(helitrack_cli PRIVATE helitrack_analysis helitrack_tune helitrack_study helitrack_io CLI11::CLI11 fmt::fmt
                       helitrack_warnings)
+# The report's page and libraries, embedded (cmake/report_assets.cmake, docs/report.md).
+include(cmake/report_assets.cmake)
+helitrack_embed_report_assets(helitrack_cli)
 if(TARGET helitrack_mpi)
   target_link_libraries(helitrack_cli PRIVATE helitrack_mpi)
   target_compile_definitions(helitrack_cli PRIVATE HELITRACK_HAVE_MPI=1)

@@ -72,6 +72,13 @@ int RunCli(int argc, char** argv) {
   AddAllowLargeWork(run_cmd, &run.allow_large_work);
   run_cmd->add_flag("--allow-infeasible", run.allow_infeasible,
                     "Fly a reference beyond the controller's thrust or tilt limit (marked in summary.json)");
+  run_cmd->add_flag("--report", run.report, "Also write report.html, the flight's HTML page (docs/report.md)");
+
+  ReportCliOptions report;
+  CLI::App* report_cmd = app.add_subcommand(
+      "report", "Write DIR/report.html: a run's 3D replay, time plots, metrics and scenario, one offline page");
+  report_cmd->add_option("dir", report.result_dir, "Run result folder (helitrack run ... --out DIR)")->required();
+  report_cmd->add_flag("--quiet", report.quiet, "Print nothing on success");
 
   CompareCliOptions compare;
   CLI::App* compare_cmd =
@@ -207,6 +214,7 @@ int RunCli(int argc, char** argv) {
       {analyze_cmd, [&] { return RunAnalyze(analyze); }},
       {trim_cmd, [&] { return RunTrim(trim); }},
       {run_cmd, [&] { return RunScenario(run); }},
+      {report_cmd, [&] { return RunReport(report); }},
       {compare_cmd, [&] { return RunCompare(compare); }},
       {robustness_cmd, [&] { return RunRobustness(robustness); }},
       {suite_cmd, [&] { return RunSuite(suite); }},

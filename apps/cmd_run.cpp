@@ -9,6 +9,8 @@
 #include "helitrack/study/feasibility.hpp"
 #include "notes.hpp"
 #include "helitrack/io/results_io.hpp"
+#include "helitrack/io/run_report.hpp"
+#include "report_assets.hpp"
 #include "helitrack/io/scenario_flight.hpp"
 #include "helitrack/io/scenario_io.hpp"
 #include "helitrack/sim/metrics.hpp"
@@ -53,6 +55,9 @@ int RunScenario(const RunCliOptions& o) {
   const std::filesystem::path out =
       o.out_dir.empty() ? std::filesystem::path("results") / scenario.name : std::filesystem::path(o.out_dir);
   if (!o.allow_large_work) io::CheckWorkLimits(scenario);
+  if (o.report && !ReportAssetsAvailable())  // before flying: nothing is flown for a report that cannot be written
+    throw io::OutputError("run --report: this helitrack was built without the report's libraries (" +
+                          std::string(ReportAssetsMissing()) + "); nothing was flown");
   const FeasibilityReport feasibility = study::CheckScenarioFeasibility(scenario, o.allow_infeasible);
   // The output folder is checked and locked before flying: a bad --out costs no flight.
   io::StagedResultDirectory staged(out, "run", scenario.input_files);
@@ -62,6 +67,9 @@ int RunScenario(const RunCliOptions& o) {
   timeseries.Close();
   flight.summary["reference_feasibility"] = study::FeasibilityToJson(feasibility);
   io::WriteTextFile(staged.path() / "summary.json", flight.summary.dump(2) + "\n");
+  if (o.report) {  // part of the result: written before the folder is swapped in (docs/report.md)
+    io::WriteTextFile(staged.path() / io::kReportFile, io::MakeRunReportHtml(staged.path(), EmbeddedReportAssets()));
+  }
   staged.Commit();
   const SimulationResult& result = flight.result;
   const RunMetrics& metrics = flight.metrics;
@@ -80,7 +88,8 @@ int RunScenario(const RunCliOptions& o) {
     fmt::print("  controller step p50 {:.2f} us, p99 {:.2f} us\n", metrics.controller_step_us_p50,
                metrics.controller_step_us_p99);
     const std::filesystem::path shown = out.has_filename() ? out : out.parent_path();  // `--out dir/`
-    fmt::print("  results: {}/timeseries.csv, {}/summary.json\n", shown.string(), shown.string());
+    fmt::print("  results: {}/timeseries.csv, {}/summary.json{}\n", shown.string(), shown.string(),
+               o.report ? fmt::format(", {}/{}", shown.string(), io::kReportFile) : std::string());
   }
   if (metrics.failed) {
     fmt::print(stderr, "helitrack: run failed: {}\n",

@@ -27,6 +27,13 @@ struct RunCliOptions {
   bool quiet = false;
   bool allow_large_work = false;  ///< lift the work limits of io/work_limits.hpp
   bool allow_infeasible = false;  ///< fly a reference beyond the controller's thrust/tilt limits (marked)
+  bool report = false;            ///< also write report.html into the result (docs/report.md)
+};
+
+/// `report`: the HTML page of a run result folder (docs/report.md).
+struct ReportCliOptions {
+  std::string result_dir;
+  bool quiet = false;
 };
 
 struct CompareCliOptions {
@@ -99,6 +106,7 @@ int RunSuite(const SuiteCliOptions& options);
 int RunRobustness(const RobustnessCliOptions& options);
 int RunScenario(const RunCliOptions& options);
 int RunCompare(const CompareCliOptions& options);
+int RunReport(const ReportCliOptions& options);
 
 /// Parses argv, runs the chosen subcommand and maps exceptions to exit codes.
 int RunCli(int argc, char** argv);
