@@ -76,3 +76,16 @@ if(HELITRACK_SYSTEM_PYTHON AND NOT HELITRACK_SANITIZE)
   add_test(NAME plot_suite_py COMMAND ${HELITRACK_SYSTEM_PYTHON} -m pytest -q ${CMAKE_CURRENT_SOURCE_DIR}/tools/test_plot_suite.py
            WORKING_DIRECTORY ${PROJECT_SOURCE_DIR})
 endif()
+
+# The run report in a real browser (docs/report.md): Debian's chromium, headless, driven by puppeteer-core from
+# web/node_modules (scripts/install-deps.sh installs both). A missing node, chromium or node_modules fails the test;
+# nothing is skipped. Not in the sanitizer build (like the Python tools): the report writer's C++ runs there in the
+# sanitized CLI tests (report_test.cpp).
+if(NOT HELITRACK_SANITIZE)
+  find_program(HELITRACK_NODE NAMES node nodejs)
+  add_test(NAME report_browser
+           COMMAND ${HELITRACK_NODE} ${PROJECT_SOURCE_DIR}/web/test/report_browser_test.mjs
+                   --cli $<TARGET_FILE:helitrack_cli> --source ${PROJECT_SOURCE_DIR}
+                   --work ${PROJECT_BINARY_DIR}/report_check)
+  set_tests_properties(report_browser PROPERTIES TIMEOUT 300)
+endif()

@@ -183,8 +183,13 @@ async function checkPage(name, dir, expect) {
     const u = p.uplot;
     const c = u.ctx.canvas;
     const d = u.ctx.getImageData(0, 0, c.width, c.height).data;
+    // Pixels of the series' own colours (their strokes), not of the axes, grid or labels.
+    const colours = u.series.slice(1).map((s) => [1, 3, 5].map((k) => parseInt(s.stroke().slice(k, k + 2), 16)));
     let inked = 0;
-    for (let i = 0; i < d.length; i += 4) if (d[i + 3] > 0 && !(d[i] > 240 && d[i + 1] > 240 && d[i + 2] > 240)) ++inked;
+    for (let i = 0; i < d.length; i += 4) {
+      if (d[i + 3] > 200 && colours.some((c) => Math.abs(d[i] - c[0]) < 40 && Math.abs(d[i + 1] - c[1]) < 40 &&
+        Math.abs(d[i + 2] - c[2]) < 40)) ++inked;
+    }
     return { id: p.id, labels: u.series.slice(1).map((s) => s.label), points: u.data[0].length,
       finite: u.data.slice(1).map((s) => s.filter((v) => Number.isFinite(v)).length), inked };
   }));
@@ -192,7 +197,7 @@ async function checkPage(name, dir, expect) {
   check(ids === "x,y,z,vx,vy,vz,phi,theta,psi,pos_error,T_M,T_T,a,b", `${name}: the plots are ${ids}`);
   for (const p of plots) {
     check(p.points >= 100 && p.finite.every((k) => k >= 100), `${name}: plot ${p.id} has data (${p.points} points, finite ${p.finite})`);
-    check(p.inked > 500, `${name}: plot ${p.id} draws (${p.inked} inked pixels)`);
+    check(p.inked > 150, `${name}: plot ${p.id} draws its series (${p.inked} pixels of their colours)`);
     if (["x", "y", "z", "vx", "vy", "vz", "phi", "theta", "psi"].includes(p.id)) {
       check(p.labels.includes("estimate") === expect.estimate,
         `${name}: plot ${p.id} ${expect.estimate ? "has" : "has no"} estimate series (${p.labels})`);
