@@ -67,8 +67,10 @@ function lineOf(xs, ys, zs, material) {
   scene.add(line);
   return line;
 }
-lineOf(R.x_ref, R.y_ref, R.z_ref, new THREE.LineDashedMaterial({ color: COLORS.reference, dashSize: 0.25, gapSize: 0.15 }));
-lineOf(R.x, R.y, R.z, new THREE.LineBasicMaterial({ color: COLORS.truth, transparent: true, opacity: 0.25 }));
+// Few material kinds: each is a shader program, and compiling them is most of the first frame's time on a software
+// renderer (SwiftShader in headless Chromium). So the reference is solid, the flown path's future a light colour.
+lineOf(R.x_ref, R.y_ref, R.z_ref, new THREE.LineBasicMaterial({ color: COLORS.reference }));
+lineOf(R.x, R.y, R.z, new THREE.LineBasicMaterial({ color: 0xb5c9ea }));
 const flownSoFar = lineOf(R.x, R.y, R.z, new THREE.LineBasicMaterial({ color: COLORS.truth }));
 if (hasEstimate) lineOf(R.x_est, R.y_est, R.z_est, new THREE.LineBasicMaterial({ color: COLORS.estimate }));
 
@@ -82,27 +84,22 @@ box.expandByPoint(new THREE.Vector3(box.min.x, 0, box.min.z));  // the ground, z
 const center = box.getCenter(new THREE.Vector3());
 const size = box.getSize(new THREE.Vector3());
 const gridSize = Math.max(4, Math.ceil(Math.max(size.x, size.z) * 1.5));
-const grid = new THREE.GridHelper(gridSize, gridSize, 0x8895a3, 0xc3ccd6);
-grid.position.set(center.x, 0, center.z);
-scene.add(grid);
-
-function textSprite(text, color) {
-  const c = document.createElement("canvas");
-  c.width = 128; c.height = 64;
-  const g = c.getContext("2d");
-  g.font = "bold 40px sans-serif"; g.fillStyle = color; g.textAlign = "center"; g.textBaseline = "middle";
-  g.fillText(text, 64, 32);
-  const sprite = new THREE.Sprite(new THREE.SpriteMaterial({ map: new THREE.CanvasTexture(c), depthTest: false }));
-  sprite.scale.set(0.8, 0.4, 1);
-  return sprite;
+{  // the ground grid at z = 0, 1 m squares (GridHelper's per-vertex colours would be one more shader program)
+  const half = gridSize / 2;
+  const points = [];
+  for (let k = -half; k <= half; k += 1) {
+    points.push(new THREE.Vector3(k, 0, -half), new THREE.Vector3(k, 0, half));
+    points.push(new THREE.Vector3(-half, 0, k), new THREE.Vector3(half, 0, k));
+  }
+  const grid = new THREE.LineSegments(new THREE.BufferGeometry().setFromPoints(points),
+    new THREE.LineBasicMaterial({ color: 0xc3ccd6 }));
+  grid.position.set(Math.round(center.x), 0, Math.round(center.z));
+  scene.add(grid);
 }
-// North and east at the origin of NED, on the ground.
-for (const [label, dir, color] of [["N", sceneOf(1, 0, 0), "#c0392b"], ["E", sceneOf(0, 1, 0), "#27ae60"],
-  ["Up", sceneOf(0, 0, -1), "#2c3e50"]]) {
+
+// North (red), east (green) and up (dark) at the origin of NED, on the ground.
+for (const [dir, color] of [[sceneOf(1, 0, 0), "#c0392b"], [sceneOf(0, 1, 0), "#27ae60"], [sceneOf(0, 0, -1), "#2c3e50"]]) {
   scene.add(new THREE.ArrowHelper(dir, new THREE.Vector3(0, 0, 0), 1.2, new THREE.Color(color), 0.25, 0.12));
-  const s = textSprite(label, color);
-  s.position.copy(dir.clone().multiplyScalar(1.5));
-  scene.add(s);
 }
 
 // The helicopter, built in the body frame as the scene sees it: nose -Z, right +X, up +Y (body x, y, -z).
@@ -292,6 +289,7 @@ slider.addEventListener("input", () => setTime(Number(slider.value), true));
   if (hasEstimate) items.push(["estimate", COLORS.estimate]);
   items.push(["thrust direction", "#8e44ad"]);
   if (hasWind) items.push(["wind (gust) arrow", "#0096c7"]);
+  items.push(["north, east, up at the origin", "linear-gradient(90deg, #c0392b 33%, #27ae60 33% 66%, #2c3e50 66%)"]);
   document.getElementById("legend-3d").innerHTML =
     items.map(([label, color]) => `<span><i style="background:${color}"></i>${label}</span>`).join("");
 }

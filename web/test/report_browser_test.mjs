@@ -234,7 +234,7 @@ async function checkPage(name, dir, expect) {
 
   if (args.screenshot && expect.screenshot) {
     await page.evaluate(() => window.helitrackReport.setTime(17.5));
-    await page.screenshot({ path: args.screenshot, fullPage: false });
+    await page.screenshot({ path: args.screenshot, fullPage: true });
   }
   await page.close();
 }
