@@ -80,6 +80,15 @@ int RunCli(int argc, char** argv) {
   report_cmd->add_option("dir", report.result_dir, "Run result folder (helitrack run ... --out DIR)")->required();
   report_cmd->add_flag("--quiet", report.quiet, "Print nothing on success");
 
+  ExportCliOptions export_options;
+  CLI::App* export_cmd = app.add_subcommand(
+      "export", "Write a run's flight as a log for other tools: DIR/flight.mcap (Foxglove's schemas, docs/report.md)");
+  export_cmd->add_option("dir", export_options.result_dir, "Run result folder (helitrack run ... --out DIR)")->required();
+  export_cmd->add_option("--format", export_options.format, "Log format: mcap")
+      ->check(CLI::IsMember({"mcap"}))
+      ->capture_default_str();
+  export_cmd->add_flag("--quiet", export_options.quiet, "Print nothing on success");
+
   CompareCliOptions compare;
   CLI::App* compare_cmd =
       app.add_subcommand("compare", "Fly one scenario with several controllers and tabulate their metrics");
@@ -215,6 +224,7 @@ int RunCli(int argc, char** argv) {
       {trim_cmd, [&] { return RunTrim(trim); }},
       {run_cmd, [&] { return RunScenario(run); }},
       {report_cmd, [&] { return RunReport(report); }},
+      {export_cmd, [&] { return RunExport(export_options); }},
       {compare_cmd, [&] { return RunCompare(compare); }},
       {robustness_cmd, [&] { return RunRobustness(robustness); }},
       {suite_cmd, [&] { return RunSuite(suite); }},

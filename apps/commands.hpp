@@ -36,6 +36,13 @@ struct ReportCliOptions {
   bool quiet = false;
 };
 
+/// `export`: a run's flight as a log file (docs/report.md).
+struct ExportCliOptions {
+  std::string result_dir;
+  std::string format = "mcap";
+  bool quiet = false;
+};
+
 struct CompareCliOptions {
   std::string scenario_file;
   std::vector<std::string> controller_files;
@@ -107,6 +114,7 @@ int RunRobustness(const RobustnessCliOptions& options);
 int RunScenario(const RunCliOptions& options);
 int RunCompare(const CompareCliOptions& options);
 int RunReport(const ReportCliOptions& options);
+int RunExport(const ExportCliOptions& options);
 
 /// Parses argv, runs the chosen subcommand and maps exceptions to exit codes.
 int RunCli(int argc, char** argv);

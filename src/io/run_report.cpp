@@ -28,13 +28,7 @@ namespace {
 constexpr std::string_view kGeneratorTag = R"(<meta name="generator" content="helitrack report">)";
 constexpr double kNaN = std::numeric_limits<double>::quiet_NaN();
 
-// ---- timeseries.csv, numeric columns by name ----
-struct Table {
-  std::map<std::string, std::vector<double>> columns;
-  std::size_t rows = 0;
-  bool Has(const std::string& name) const { return columns.count(name) != 0; }
-  const std::vector<double>& At(const std::string& name) const { return columns.at(name); }
-};
+using Table = TimeseriesTable;
 
 // The text columns of timeseries.csv (results_io.hpp): kept out of the numeric table.
 bool IsTextColumn(std::string_view name) { return name == "status" || name == "estimator_status"; }
@@ -51,7 +45,9 @@ std::vector<std::string_view> SplitCsvLine(std::string_view line) {
   return fields;
 }
 
-Table ReadTimeseries(const fs::path& file) {
+}  // namespace
+
+Table ReadTimeseriesTable(const fs::path& file) {
   std::ifstream in(file, std::ios::binary);
   if (!in) throw ReportInputError("cannot read '" + file.string() + "'");
   std::string line;
@@ -95,6 +91,8 @@ Table ReadTimeseries(const fs::path& file) {
   if (table.rows == 0) throw ReportInputError("'" + file.string() + "' has a header but no rows");
   return table;
 }
+
+namespace {
 
 // ---- compact JSON ----
 void AppendNumber(std::string* out, double v, int digits) {
@@ -272,7 +270,7 @@ std::string MakeData(const fs::path& directory, const ReportLimits& limits) {
   const double thrust_tail_max = NumberMember(vehicle_limits, "thrust_tail_max_n", summary_file, where);
   const double tilt_max = NumberMember(vehicle_limits, "tilt_max_rad", summary_file, where);
 
-  const Table table = ReadTimeseries(csv_file);
+  const Table table = ReadTimeseriesTable(csv_file);
   const char* required[] = {"t_s",       "x_m",        "y_m",        "z_m",        "x_ref_m",   "y_ref_m",
                             "z_ref_m",   "vx_mps",     "vy_mps",     "vz_mps",     "vx_ref_mps", "vy_ref_mps",
                             "vz_ref_mps", "phi_rad",   "theta_rad",  "psi_rad",    "phi_d_rad", "theta_d_rad",
@@ -511,7 +509,7 @@ void CheckReportReplaceable(const fs::path& file) {
 
 }  // namespace
 
-fs::path WriteRunReport(const fs::path& directory, const ReportAssets& assets, const ReportLimits& limits) {
+void CheckRunResultFolder(const fs::path& directory) {
   const std::string shown = directory.string();
   std::error_code ec;
   const fs::file_status status = fs::status(directory, ec);
@@ -523,9 +521,13 @@ fs::path WriteRunReport(const fs::path& directory, const ReportAssets& assets, c
                            std::string(kResultMarkerFile) + " marker)");
   if (marker->kind != "run")
     throw ReportInputError("'" + shown + "' is a " + marker->kind +
-                           " result; report makes the page of a run result folder (helitrack run --out DIR)");
+                           " result, not a run result folder (helitrack run --out DIR)");
   if (marker->state != "complete")
     throw ReportInputError("'" + shown + "' is an unfinished result (state " + marker->state + ")");
+}
+
+fs::path WriteRunReport(const fs::path& directory, const ReportAssets& assets, const ReportLimits& limits) {
+  CheckRunResultFolder(directory);
   const fs::path file = directory / kReportFile;
   CheckReportReplaceable(file);
   const OutputLock lock(directory);  // no helitrack run replaces the folder while its report is written

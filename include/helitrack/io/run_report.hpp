@@ -4,6 +4,7 @@
 // handed in as text (ReportAssets): the program embeds them at build time, so io itself reads no node_modules.
 #include <cstddef>
 #include <filesystem>
+#include <map>
 #include <stdexcept>
 #include <string>
 #include <string_view>
@@ -36,6 +37,22 @@ struct ReportLimits {
   std::size_t max_replay_frames = 10000;
   std::size_t max_plot_buckets = 1000;
 };
+
+/// The numeric columns of a timeseries.csv by header name (the text columns status and estimator_status left out;
+/// "nan" and "inf" read as NaN), one value per row.
+struct TimeseriesTable {
+  std::map<std::string, std::vector<double>> columns;
+  std::size_t rows = 0;
+  bool Has(const std::string& name) const { return columns.count(name) != 0; }
+  const std::vector<double>& At(const std::string& name) const { return columns.at(name); }
+};
+/// Reads `file`; throws ReportInputError naming the file and line of a row with another field count than the
+/// header's (a truncated file) or a field that is not a number, and for a file without rows.
+TimeseriesTable ReadTimeseriesTable(const std::filesystem::path& file);
+
+/// Throws ReportInputError naming `directory` unless it is a complete run result folder (its .helitrack-result
+/// marker says kind run, state complete).
+void CheckRunResultFolder(const std::filesystem::path& directory);
 
 /// The file name of the report inside a result folder.
 inline constexpr const char* kReportFile = "report.html";
