@@ -4,14 +4,16 @@
 # are not installed the program is built without them and `helitrack report` says so (exit 2); the browser test
 # then fails (it is not skipped).
 set(HELITRACK_WEB_DIR ${PROJECT_SOURCE_DIR}/web)
+# Where npm ci put the libraries; another tree's for a copy of the sources without them (tools/mutation.py).
+set(HELITRACK_WEB_MODULES ${HELITRACK_WEB_DIR}/node_modules CACHE PATH "web/node_modules with the report's libraries")
 set(HELITRACK_REPORT_ASSET_NAMES template_html report_js report_css three_module_js uplot_js uplot_css)
 set(HELITRACK_REPORT_ASSET_FILES
     ${HELITRACK_WEB_DIR}/report/template.html
     ${HELITRACK_WEB_DIR}/report/report.js
     ${HELITRACK_WEB_DIR}/report/report.css
-    ${HELITRACK_WEB_DIR}/node_modules/three/build/three.module.min.js
-    ${HELITRACK_WEB_DIR}/node_modules/uplot/dist/uPlot.iife.min.js
-    ${HELITRACK_WEB_DIR}/node_modules/uplot/dist/uPlot.min.css)
+    ${HELITRACK_WEB_MODULES}/three/build/three.module.min.js
+    ${HELITRACK_WEB_MODULES}/uplot/dist/uPlot.iife.min.js
+    ${HELITRACK_WEB_MODULES}/uplot/dist/uPlot.min.css)
 
 function(helitrack_embed_report_assets target)
   set(generated_dir ${CMAKE_BINARY_DIR}/generated)
@@ -32,7 +34,7 @@ function(helitrack_embed_report_assets target)
       string(APPEND stub "const std::string_view k_${name}[] = {{}};\n")
     endforeach()
     string(APPEND stub "inline constexpr bool kAvailable = false;\n")
-    string(APPEND stub "inline constexpr std::string_view kMissing = \"web/node_modules (scripts/install-deps.sh runs npm ci)\";\n")
+    string(APPEND stub "inline constexpr std::string_view kMissing = \"web/node_modules was not installed when it was configured\";\n")
     string(APPEND stub "}  // namespace helitrack::app::embedded\n")
     file(WRITE ${output} "${stub}")
   else()

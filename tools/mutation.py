@@ -400,7 +400,9 @@ def build(copy_dir, build_dir, jobs, python=False):
         # The flags of the usual developer build (Release, warnings as errors): the same compile lines, so
         # the objects a mutant does not touch come from ccache.
         subprocess.run(["cmake", "-S", copy_dir, "-B", build_dir, "-G", "Ninja", "-DCMAKE_BUILD_TYPE=Release",
-                        "-DHELITRACK_WERROR=ON", "-DHELITRACK_BUILD_BENCH=OFF"] + launcher, check=True,
+                        "-DHELITRACK_WERROR=ON", "-DHELITRACK_BUILD_BENCH=OFF",
+                        # the report's npm libraries are not copied (ignored by git): the tree's own
+                        "-DHELITRACK_WEB_MODULES=" + os.path.join(SOURCE_DIR, "web", "node_modules")] + launcher, check=True,
                        capture_output=True)
     targets = ["helitrack_tests"] + (["helitrack_python"] if python else [])
     r = subprocess.run(["cmake", "--build", build_dir, "-j", str(jobs), "--target"] + targets,
