@@ -103,6 +103,34 @@ TEST(ReportCli, PageDataAreTheTimeseriesRowsAndTheSummary) {
   }
 }
 
+TEST(ReportCli, InputPlotsShadeTheTimeOnALimitThatTheMetricsCount) {
+  // The paper's helix: a reaches its 0.17 rad limit after the gust. The shaded time is summary.json's
+  // on_limit_fraction of the samples, each lasting the 5 ms controller sample.
+  const test::ScratchDir dir("report_limits");
+  const fs::path out = dir.path() / "run";
+  ASSERT_EQ(test::RunCommand(kCli + " run " + kPaperScenario + " --quiet --report --out " + out.string()).exit_code, 0);
+  const nlohmann::json data = PageData(out / "report.html");
+  std::ifstream summary_in(out / "summary.json");
+  const nlohmann::json summary = nlohmann::json::parse(summary_in);
+  const double samples = summary.at("samples").get<double>();
+  int checked = 0;
+  for (const nlohmann::json& p : data.at("plots")) {
+    if (!p.contains("on_limit")) continue;
+    const std::string id = p["id"].get<std::string>();
+    const double fraction = summary["metrics"]["input_cost"][id]["on_limit_fraction"].get<double>();
+    EXPECT_NEAR(p["on_limit_s"].get<double>(), fraction * samples * 0.005, 1e-9) << id;
+    double shaded = 0.0;
+    for (const nlohmann::json& interval : p["on_limit"]) {
+      EXPECT_LT(interval[0].get<double>(), interval[1].get<double>()) << id;
+      shaded += interval[1].get<double>() - interval[0].get<double>();
+    }
+    EXPECT_NEAR(shaded, p["on_limit_s"].get<double>(), 1e-6) << id;
+    ++checked;
+  }
+  EXPECT_EQ(checked, 4);  // T_M, T_T, a, b
+  EXPECT_GT(summary["metrics"]["input_cost"]["a"]["on_limit_fraction"].get<double>(), 0.0);  // something to shade
+}
+
 TEST(ReportCli, RunReportWritesThePageIntoTheResultAndOnlyWhenAsked) {
   const test::ScratchDir dir("report_run");
   FlyShortRun(dir.path() / "plain");
