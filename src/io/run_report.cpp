@@ -217,9 +217,9 @@ std::vector<double> Vec3Member(const nlohmann::json& object, const std::string& 
 }
 
 struct SeriesSpec {
-  const char* column;
-  const char* label;
-  const char* kind;  ///< truth | reference | estimate | error | input (the page's colours and dashes)
+  std::string column;  ///< a column of timeseries.csv, or a derived one (the sigma band's edges)
+  std::string label;
+  std::string kind;  ///< truth | reference | estimate | sigma | error | input (the page's colours and dashes)
 };
 
 struct PlotSpec {
@@ -319,21 +319,45 @@ std::string MakeData(const fs::path& directory, const ReportLimits& limits) {
 
   // The plots.
   std::vector<PlotSpec> plots;
+  // The estimate's 1-sigma band (docs/sensing.md): its edges, estimate -+ sigma, as derived columns.
+  std::map<std::string, std::vector<double>> derived;
+  const auto column_of = [&](const std::string& name) -> const std::vector<double>& {
+    const auto it = derived.find(name);
+    return it != derived.end() ? it->second : table.At(name);
+  };
   const auto tracked = [&](const char* id, const char* title, const char* unit, const char* truth,
-                           const char* reference, const char* reference_label, const char* estimate) {
+                           const char* reference, const char* reference_label, const char* estimate,
+                           const char* sigma) {
     PlotSpec p{id, title, unit, {{truth, "flown", "truth"}, {reference, reference_label, "reference"}}, {}};
-    if (estimate && table.Has(estimate)) p.series.push_back({estimate, "estimate", "estimate"});
+    if (table.Has(estimate)) {
+      p.series.push_back({estimate, "estimate", "estimate"});
+      if (table.Has(sigma)) {
+        const std::vector<double>& e = table.At(estimate);
+        const std::vector<double>& s = table.At(sigma);
+        std::vector<double> lower(e.size()), upper(e.size());
+        for (std::size_t i = 0; i < e.size(); ++i) {
+          lower[i] = e[i] - s[i];
+          upper[i] = e[i] + s[i];
+        }
+        const std::string lo = std::string(estimate) + "-" + sigma, hi = std::string(estimate) + "+" + sigma;
+        derived[lo] = std::move(lower);
+        derived[hi] = std::move(upper);
+        p.series.push_back({lo, "estimate - 1 sigma", "sigma"});
+        p.series.push_back({hi, "estimate + 1 sigma", "sigma"});
+      }
+    }
     plots.push_back(p);
   };
-  tracked("x", "north x", "x [m]", "x_m", "x_ref_m", "reference", "x_est_m");
-  tracked("y", "east y", "y [m]", "y_m", "y_ref_m", "reference", "y_est_m");
-  tracked("z", "down z (altitude is -z)", "z [m]", "z_m", "z_ref_m", "reference", "z_est_m");
-  tracked("vx", "velocity north", "vx [m/s]", "vx_mps", "vx_ref_mps", "reference", "vx_est_mps");
-  tracked("vy", "velocity east", "vy [m/s]", "vy_mps", "vy_ref_mps", "reference", "vy_est_mps");
-  tracked("vz", "velocity down", "vz [m/s]", "vz_mps", "vz_ref_mps", "reference", "vz_est_mps");
-  tracked("phi", "roll phi", "phi [rad]", "phi_rad", "phi_d_rad", "desired", "phi_est_rad");
-  tracked("theta", "pitch theta", "theta [rad]", "theta_rad", "theta_d_rad", "desired", "theta_est_rad");
-  tracked("psi", "yaw psi", "psi [rad]", "psi_rad", "psi_d_rad", "desired", "psi_est_rad");
+  tracked("x", "north x", "x [m]", "x_m", "x_ref_m", "reference", "x_est_m", "x_sigma_m");
+  tracked("y", "east y", "y [m]", "y_m", "y_ref_m", "reference", "y_est_m", "y_sigma_m");
+  tracked("z", "down z (altitude is -z)", "z [m]", "z_m", "z_ref_m", "reference", "z_est_m", "z_sigma_m");
+  tracked("vx", "velocity north", "vx [m/s]", "vx_mps", "vx_ref_mps", "reference", "vx_est_mps", "vx_sigma_mps");
+  tracked("vy", "velocity east", "vy [m/s]", "vy_mps", "vy_ref_mps", "reference", "vy_est_mps", "vy_sigma_mps");
+  tracked("vz", "velocity down", "vz [m/s]", "vz_mps", "vz_ref_mps", "reference", "vz_est_mps", "vz_sigma_mps");
+  tracked("phi", "roll phi", "phi [rad]", "phi_rad", "phi_d_rad", "desired", "phi_est_rad", "roll_sigma_rad");
+  tracked("theta", "pitch theta", "theta [rad]", "theta_rad", "theta_d_rad", "desired", "theta_est_rad",
+          "pitch_sigma_rad");
+  tracked("psi", "yaw psi", "psi [rad]", "psi_rad", "psi_d_rad", "desired", "psi_est_rad", "yaw_sigma_rad");
   plots.push_back({"pos_error", "tracking error |P - P_ref|", "error [m]", {{"pos_error_m", "error", "error"}}, {}});
   plots.push_back({"T_M", "main-rotor thrust T_M", "T_M [N]", {{"T_M_N", "T_M", "input"}},
                    std::make_pair(0.0, thrust_main_max)});
@@ -349,7 +373,7 @@ std::string MakeData(const fs::path& directory, const ReportLimits& limits) {
   for (std::size_t k = 0; k < plots.size(); ++k) {
     const PlotSpec& p = plots[k];
     std::vector<const std::vector<double>*> columns;
-    for (const SeriesSpec& s : p.series) columns.push_back(&table.At(s.column));
+    for (const SeriesSpec& s : p.series) columns.push_back(&column_of(s.column));
     const DecimatedPlot d = DecimateEnvelope(t, columns, limits.max_plot_buckets);
     std::string title = p.title;
     std::string on_limit_json;

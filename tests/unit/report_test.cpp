@@ -131,6 +131,35 @@ TEST(ReportCli, InputPlotsShadeTheTimeOnALimitThatTheMetricsCount) {
   EXPECT_GT(summary["metrics"]["input_cost"]["a"]["on_limit_fraction"].get<double>(), 0.0);  // something to shade
 }
 
+TEST(ReportCli, WithSensingThePlotsCarryTheEstimateAndItsSigmaBand) {
+  const test::ScratchDir dir("report_sensing");
+  const fs::path out = dir.path() / "run";
+  const test::CommandResult r = test::RunCommand(kCli + " run " + test::kRtkScenario +
+                                                 " --set duration_s=2 --quiet --report --out " + out.string());
+  ASSERT_EQ(r.exit_code, 0) << r.output;
+  const nlohmann::json data = PageData(out / "report.html");
+  const auto csv = CsvColumns(out / "timeseries.csv", {"z_est_m", "z_sigma_m", "phi_est_rad", "roll_sigma_rad"});
+  EXPECT_TRUE(data.at("replay").contains("x_est"));
+  int checked = 0;
+  for (const nlohmann::json& p : data.at("plots")) {
+    const std::string id = p["id"].get<std::string>();
+    if (id != "z" && id != "phi") continue;
+    const auto& est = csv[id == "z" ? 0 : 2];
+    const auto& sigma = csv[id == "z" ? 1 : 3];
+    ASSERT_EQ(p["series"].size(), 5u) << id;  // flown, reference, estimate, estimate -+ 1 sigma
+    EXPECT_EQ(p["series"][3]["label"], "estimate - 1 sigma");
+    EXPECT_EQ(p["series"][4]["label"], "estimate + 1 sigma");
+    for (std::size_t i = 0; i < est.size(); ++i) {
+      const double tol = 1e-5 * std::max(1.0, std::abs(est[i]));
+      EXPECT_NEAR(p["series"][2]["values"][i].get<double>(), est[i], tol) << id << " " << i;
+      EXPECT_NEAR(p["series"][3]["values"][i].get<double>(), est[i] - sigma[i], tol) << id << " " << i;
+      EXPECT_NEAR(p["series"][4]["values"][i].get<double>(), est[i] + sigma[i], tol) << id << " " << i;
+    }
+    ++checked;
+  }
+  EXPECT_EQ(checked, 2);
+}
+
 TEST(ReportCli, RunReportWritesThePageIntoTheResultAndOnlyWhenAsked) {
   const test::ScratchDir dir("report_run");
   FlyShortRun(dir.path() / "plain");

@@ -11,7 +11,8 @@ const tLast = R.t[n - 1];
 const hasEstimate = Array.isArray(R.x_est);
 const hasWind = Array.isArray(R.wind_x);
 
-const COLORS = { truth: "#1f6feb", reference: "#2da44e", estimate: "#d97706", error: "#8250df", input: "#1f6feb" };
+const COLORS = { truth: "#1f6feb", reference: "#2da44e", estimate: "#d97706", sigma: "#f3c48b", error: "#8250df",
+  input: "#1f6feb" };
 
 function sceneOf(x, y, z) { return new THREE.Vector3(y, -z, -x); }
 
@@ -334,14 +335,19 @@ for (const p of D.plots) {
     }
     g.restore();
   };
+  // The estimate's 1-sigma band: filled between its two edges (uPlot's series indices count the time as 0).
+  const lowerEdge = p.series.findIndex((s) => s.label === "estimate - 1 sigma") + 1;
+  const upperEdge = p.series.findIndex((s) => s.label === "estimate + 1 sigma") + 1;
+  const bands = lowerEdge > 0 && upperEdge > 0 ? [{ series: [upperEdge, lowerEdge], fill: "rgba(217, 119, 6, 0.15)" }] : [];
   const u = new uPlot({
+    bands,
     title: p.title,
     width: plotWidth(),
     height: 210,
     scales: { x: { time: false }, y: { range: [lo - pad, hi + pad] } },
     cursor: { sync: { key: "helitrack" } },
     series: [{ label: "t [s]" }, ...p.series.map((s) => ({
-      label: s.label, stroke: COLORS[s.kind] || "#444", width: 1.5,
+      label: s.label, stroke: COLORS[s.kind] || "#444", width: s.kind === "sigma" ? 1 : 1.5,
       dash: s.kind === "reference" ? [6, 4] : undefined, points: { show: false },
     }))],
     axes: [{ label: "t [s]" }, { label: p.unit, size: 60 }],

@@ -201,6 +201,8 @@ async function checkPage(name, dir, expect) {
     if (["x", "y", "z", "vx", "vy", "vz", "phi", "theta", "psi"].includes(p.id)) {
       check(p.labels.includes("estimate") === expect.estimate,
         `${name}: plot ${p.id} ${expect.estimate ? "has" : "has no"} estimate series (${p.labels})`);
+      check(p.labels.includes("estimate - 1 sigma") === expect.estimate && p.labels.includes("estimate + 1 sigma") === expect.estimate,
+        `${name}: plot ${p.id} ${expect.estimate ? "has" : "has no"} the estimate's sigma band (${p.labels})`);
     }
   }
   // An input plot's extremes survive the decimation: its data reach the CSV's minimum and maximum.
