@@ -27,8 +27,11 @@ if(NOT CMAKE_BUILD_TYPE AND NOT CMAKE_CONFIGURATION_TYPES)
 endif()
 
 add_library(helitrack_warnings INTERFACE)
+# -Wrestrict stays a warning, not an error, with GCC: GCC 12 reports false overlaps inside std::string's operator+ on
+# a temporary at -O3 (GCC PR 105329), depending on what it inlines.
 target_compile_options(helitrack_warnings INTERFACE -Wall -Wextra -Wpedantic
-                       $<$<BOOL:${HELITRACK_WERROR}>:-Werror>)
+                       $<$<BOOL:${HELITRACK_WERROR}>:-Werror>
+                       $<$<AND:$<BOOL:${HELITRACK_WERROR}>,$<CXX_COMPILER_ID:GNU>>:-Wno-error=restrict>)
 if(HELITRACK_SANITIZE)
   add_compile_options(-fsanitize=address,undefined -fno-omit-frame-pointer -fno-sanitize-recover=all)
   add_link_options(-fsanitize=address,undefined)

@@ -90,7 +90,10 @@ std::string RenameFields(const std::string& message, const std::vector<std::pair
 /// The one message for a name that is none of a fixed set (an enum's value, a kind's or a profile's type):
 /// "KEY must be one of a|b|c, got 'x'". `names` lists them as "a|b|c".
 inline std::string OneOfMessage(const std::string& key_path, const std::string& names, const std::string& got) {
-  return FieldError(key_path, "one of " + names, "'" + CutValue(got) + "'");
+  std::string quoted = "'";  // appended, not "'" + temporary: GCC 12 warns falsely on that at -O3 (PR 105329)
+  quoted += CutValue(got);
+  quoted += "'";
+  return FieldError(key_path, "one of " + names, quoted);
 }
 
 /// The key of `known` closest to `key` (a typo: at most two edits, fewer than a third of its letters), or nothing
