@@ -6,6 +6,7 @@
 #include <cstdio>
 #include <exception>
 #include <functional>
+#include <optional>
 #include <stdexcept>
 #include <utility>
 #include <vector>
@@ -13,6 +14,7 @@
 #include "commands.hpp"
 #include "helitrack/io/config_reader.hpp"
 #include "helitrack/io/message_value.hpp"
+#include "helitrack/io/range_option.hpp"
 #include "helitrack/io/results_io.hpp"
 #include "helitrack/io/scenario_io.hpp"
 
@@ -36,14 +38,8 @@ const CLI::Validator kSeedValidator(
 CLI::Validator SignedNumberValidator(bool positive) {
   return CLI::Validator(
       [positive](std::string& text) -> std::string {
-        std::size_t used = 0;
-        double v = 0.0;
-        try {
-          v = std::stod(text, &used);
-        } catch (const std::exception&) {
-          used = 0;
-        }
-        const bool ok = used != 0 && used == text.size() && std::isfinite(v) && (positive ? v > 0.0 : v >= 0.0);
+        const std::optional<double> v = io::FiniteNumberIn(text);
+        const bool ok = v && (positive ? *v > 0.0 : *v >= 0.0);
         if (ok) return "";
         return std::string("expected a ") + (positive ? "positive" : "non-negative") + " number, got '" +
                io::CutValue(text) + "'";

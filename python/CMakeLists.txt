@@ -65,7 +65,7 @@ if(HELITRACK_BUILD_TESTS)
       HELITRACK_SOURCE_DIR=${PROJECT_SOURCE_DIR}
       HELITRACK_CLI=$<TARGET_FILE:helitrack_cli>
       JUPYTER_PATH=${HELITRACK_JUPYTER_DIR}
-      HELITRACK_PYTEST_MIN_TESTS=60
+      HELITRACK_PYTEST_MIN_TESTS=63
       PYDEVD_DISABLE_FILE_VALIDATION=1)
   # pytest exits 5 when it collects no test: ctest counts any non-zero exit as a failure, so an empty or broken
   # collection never passes silently (and conftest.py fails the session below the expected count).

@@ -13,6 +13,7 @@
 
 #include "common.hpp"
 #include "control_bindings.hpp"
+#include "helitrack/analysis/analyze.hpp"
 #include "helitrack/io/config_reader.hpp"
 #include "helitrack/io/results_io.hpp"
 #include "helitrack/io/scenario_flight.hpp"
@@ -639,9 +640,50 @@ void BindSuiteAndTune(py::module_& m) {
 
 }  // namespace
 
+// analyze: the margins at hover trim (docs/margins.md).
+void BindAnalyze(py::module_& m) {
+  m.def(
+      "analyze",
+      [](const std::string& scenario_file, py::handle overrides, const std::vector<std::string>& breaks, bool bisect,
+         double from_hz, double to_hz, double sweep_s, double magnitude, const std::string& out_dir,
+         bool allow_large_work) {
+        const io::Scenario scenario = io::LoadScenario(scenario_file, {OverridesFrom(overrides), ""});
+        analysis::AnalyzeSettings settings;
+        settings.breaks = analysis::BreakPointsNamed(breaks);
+        settings.bisect = bisect;
+        settings.from_hz = from_hz;
+        settings.to_hz = to_hz;
+        settings.sweep_s = sweep_s;
+        settings.magnitude = magnitude;
+        if (!allow_large_work) {
+          io::CheckWorkLimits(analysis::AnalysisFlight(scenario, settings), io::kAllowLargeWorkArgument);
+        }
+        const std::string folder = StudyFolder(out_dir, "analyze");
+        io::StagedResultDirectory staged(folder, "analyze", scenario.input_files);
+        nlohmann::json doc;
+        {
+          py::gil_scoped_release release;
+          doc = analysis::Analyze(scenario, settings);
+        }
+        io::WriteTextFile(staged.path() / "analysis.json", doc.dump(2) + "\n");
+        staged.Commit();
+        py::dict out = JsonToPython(doc).cast<py::dict>();
+        out["out_dir"] = folder;
+        return out;
+      },
+      py::arg("scenario_file"), py::arg("overrides") = py::none(), py::arg("breaks") = std::vector<std::string>{},
+      py::arg("bisect") = false, py::arg("from_hz") = 0.05, py::arg("to_hz") = 20.0, py::arg("sweep_s") = 120.0,
+      py::arg("magnitude") = 0.0, py::arg("out_dir") = "", py::arg("allow_large_work") = false,
+      "`helitrack analyze`: at hover trim, each break point's loop measured by a sweep of the nonlinear loop and the\n"
+      "linear model's margins and poles beside it (and with bisect the nonlinear flight's stability boundaries).\n"
+      "breaks: injection-point names (empty: the four actuator channels). Writes out_dir/analysis.json (empty: a\n"
+      "new temporary folder) and returns its content as a dict, with 'out_dir'.");
+}
+
 void BindStudies(py::module_& m) {
   BindCompareAndRobustness(m);
   BindSuiteAndTune(m);
+  BindAnalyze(m);
 }
 
 }  // namespace

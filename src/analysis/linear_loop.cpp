@@ -291,25 +291,34 @@ std::vector<std::complex<double>> BrokenLoopResponse(const LinearLoop& loop, int
     carried[static_cast<std::size_t>(k)] = tail_product * injection;
     tail_product = tail_product * transitions[static_cast<std::size_t>(k)];
   }
+  // Complex copies made once: the loop below runs per frequency.
+  std::vector<Eigen::MatrixXcd> transitions_c;
+  std::vector<Eigen::RowVectorXcd> command_rows_c;
+  std::vector<Eigen::VectorXcd> carried_c;
+  for (int k = 0; k < big_n; ++k) {
+    transitions_c.push_back(transitions[static_cast<std::size_t>(k)].cast<Complex>());
+    command_rows_c.push_back(command_rows[static_cast<std::size_t>(k)].cast<Complex>());
+    carried_c.push_back(carried[static_cast<std::size_t>(k)].cast<Complex>());
+  }
+  const Eigen::MatrixXcd monodromy_c = monodromy.cast<Complex>();
+  const Eigen::VectorXcd injection_c = injection.cast<Complex>();
+  const Eigen::MatrixXcd identity = Eigen::MatrixXcd::Identity(dim, dim);
   std::vector<Complex> response;
   response.reserve(frequency_hz.size());
+  Eigen::VectorXcd rhs(dim), p(dim);
   for (const double f : frequency_hz) {
     // d_k = e^{j w k T}: the steady state is z_k = e^{j w k T} p_k with p periodic over the schedule, p_{k+1} =
     // e^{-j w T} (A_k p_k + B); one schedule gives (I - e^{-j w N T} M) p_0 = sum_k e^{-j w (N - k) T} w_k.
     const double w_t = 2.0 * kPi * f * loop.period_s;
     const Complex back = std::polar(1.0, -w_t);
-    Eigen::VectorXcd rhs = Eigen::VectorXcd::Zero(dim);
-    for (int k = 0; k < big_n; ++k) {
-      rhs += std::polar(1.0, -w_t * (big_n - k)) * carried[static_cast<std::size_t>(k)].cast<Complex>();
-    }
-    const Eigen::MatrixXcd system =
-        Eigen::MatrixXcd::Identity(dim, dim) - std::polar(1.0, -w_t * big_n) * monodromy.cast<Complex>();
-    Eigen::VectorXcd p = system.partialPivLu().solve(rhs);
+    rhs.setZero();
+    for (int k = 0; k < big_n; ++k) rhs += std::polar(1.0, -w_t * (big_n - k)) * carried_c[static_cast<std::size_t>(k)];
+    p = (identity - std::polar(1.0, -w_t * big_n) * monodromy_c).partialPivLu().solve(rhs);
     // The command's component at d's frequency: the mean over the schedule of q_k = c_k e^{-j w k T}.
     Complex t_dc = 0.0;
     for (int k = 0; k < big_n; ++k) {
-      t_dc += (command_rows[static_cast<std::size_t>(k)].cast<Complex>() * p)(0);
-      p = back * (transitions[static_cast<std::size_t>(k)].cast<Complex>() * p + injection.cast<Complex>());
+      t_dc += (command_rows_c[static_cast<std::size_t>(k)] * p).value();
+      p = back * (transitions_c[static_cast<std::size_t>(k)] * p + injection_c);
     }
     t_dc /= static_cast<double>(big_n);
     response.push_back(-t_dc / (1.0 + t_dc));  // L = -T_dc / T_du, T_du = 1 + T_dc

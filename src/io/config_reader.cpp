@@ -122,11 +122,12 @@ class StrictStructureHandler : public YAML::EventHandler {
     return "'" + source_ + "' line " + std::to_string(mark.line + 1);
   }
 
-  // The dotted path of the node being read, e.g. "controller.outer.height".
-  std::string PathTo(const std::string& last) const {
+  // The dotted path of the frames below the top `leave_out` ones, e.g. "controller.outer" ("[2]" for a list
+  // element).
+  std::string StackPath(std::size_t leave_out) const {
     std::string path;
-    for (const Frame& f : stack_) {
-      if (&f == &stack_.back()) break;
+    for (std::size_t i = 0; i + leave_out < stack_.size(); ++i) {
+      const Frame& f = stack_[i];
       // Appended piece by piece: GCC 12 warns falsely (-Wrestrict) on a literal + a temporary string here.
       if (f.is_map) {
         if (!path.empty()) path += '.';
@@ -137,6 +138,12 @@ class StrictStructureHandler : public YAML::EventHandler {
         path += ']';
       }
     }
+    return path;
+  }
+
+  // The dotted path of the node being read, e.g. "controller.outer.height".
+  std::string PathTo(const std::string& last) const {
+    const std::string path = StackPath(1);
     if (last.empty() || path.empty()) return path + last;
     return path + "." + last;
   }
@@ -186,17 +193,7 @@ class StrictStructureHandler : public YAML::EventHandler {
   // block list begins), a list's element at its own.
   void RecordValue(const YAML::Mark& mark, bool is_map) {
     if (origins_ == nullptr || stack_.empty() || AtKey()) return;  // a key is no value
-    std::string path;
-    for (const Frame& f : stack_) {
-      if (f.is_map) {
-        if (!path.empty()) path += '.';
-        path += f.key;
-      } else {
-        path += '[';
-        path += std::to_string(f.index);
-        path += ']';
-      }
-    }
+    const std::string path = StackPath(0);
     const Frame& top = stack_.back();
     SettingOrigins::Origin origin;
     origin.source = source_;

@@ -12,17 +12,22 @@
 
 namespace helitrack::io {
 
-double ParseFiniteNumber(const std::string& text, const std::string& what) {
+std::optional<double> FiniteNumberIn(const std::string& text) {
   std::size_t used = 0;
   double v = 0.0;
   try {
     v = std::stod(text, &used);
   } catch (const std::exception&) {
-    used = 0;
+    return std::nullopt;
   }
-  if (used == 0 || used != text.size() || !std::isfinite(v))
-    throw ConfigError(what + ": '" + CutValue(text) + "' is not a finite number");
+  if (used == 0 || used != text.size() || !std::isfinite(v)) return std::nullopt;
   return v;
+}
+
+double ParseFiniteNumber(const std::string& text, const std::string& what) {
+  const std::optional<double> v = FiniteNumberIn(text);
+  if (!v) throw ConfigError(what + ": '" + CutValue(text) + "' is not a finite number");
+  return *v;
 }
 
 std::string FormatExactNumber(double value) { return fmt::format("{}", value); }

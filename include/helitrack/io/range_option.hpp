@@ -1,6 +1,7 @@
 #pragma once
 // `KEY=LOW:HIGH[:log]`, the range options of the studies (`robustness --scale`, `tune --scale`, `tune --search`),
 // parsed in one place, and the one number format of the values the studies write back as `--set` assignments.
+#include <optional>
 #include <string>
 
 namespace helitrack::io {
@@ -23,6 +24,8 @@ RangeOption ParseRangeOption(const std::string& text, const RangeOptionRules& ru
 
 /// A whole, finite number (the whole of `text`), or ConfigError "`what`: 'text' is not a finite number".
 double ParseFiniteNumber(const std::string& text, const std::string& what);
+/// The same without throwing: the number when all of `text` is one finite number, else nothing.
+std::optional<double> FiniteNumberIn(const std::string& text);
 
 /// The shortest text that reads back to the same double (what the studies write into `--set` assignments).
 std::string FormatExactNumber(double value);
