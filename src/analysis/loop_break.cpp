@@ -134,7 +134,10 @@ bool FlightIsStable(const io::Scenario& scenario, const StabilityTest& test) {
   });
   loop.Run();
   if (loop.failed()) return false;
-  return late < test.quiet_radps || late < mid;
+  // Decaying, not merely not growing: past the boundary the nonlinear loop settles into a limit cycle of constant
+  // amplitude (the tilt loop with one channel delayed 70 ms: 2.2 rad/s peaks from 5 s to 30 s), whose peaks a bare
+  // late < mid would call stable.
+  return late < test.quiet_radps || late < test.decay_ratio * mid;
 }
 
 std::optional<double> DelayAtInstability(const io::Scenario& scenario, const StabilityTest& test, double max_delay_s,

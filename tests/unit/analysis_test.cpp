@@ -239,6 +239,14 @@ TEST(LoopBreak, MeasuredMarginsPredictTheNonlinearStabilityBoundaries) {
     ASSERT_TRUE(delay.has_value()) << fidelity;
     EXPECT_NEAR(*m.margins.delay_margin_s / *delay, 1.0, 0.10) << fidelity << ": measured " << *m.margins.delay_margin_s
                                                                << " s, nonlinear " << *delay << " s";
+    // The tilt channel delayed alone: past the margin the nonlinear loop settles into a limit cycle, which the
+    // stability test must read as unstable (it once read 80-126 ms here).
+    StabilityTest kick_tilt = test;
+    kick_tilt.kick_point = InjectionPoint::kActuatorTiltLon;
+    const auto alone = DelayAtInstability(flight, kick_tilt, 0.5, 2);
+    ASSERT_TRUE(alone.has_value()) << fidelity;
+    EXPECT_NEAR(*m.margins.delay_margin_s / *alone, 1.0, 0.10) << fidelity << ": measured " << *m.margins.delay_margin_s
+                                                               << " s, nonlinear (tilt channel alone) " << *alone << " s";
     const auto factor = EffectivenessAtInstability(flight, test, 2, false, 20.0);
     ASSERT_TRUE(factor.has_value()) << fidelity;
     const double predicted = std::pow(10.0, *m.margins.gain_margin_down_db / 20.0);

@@ -52,14 +52,16 @@ struct LoopMeasurement {
 LoopMeasurement MeasureLoopBreak(const io::Scenario& scenario, const SweepSettings& settings);
 
 /// How a nonlinear flight is judged stable: a doublet of `kick` on the channel at `kick_time_s`, then the peak
-/// body rate in the last quarter of the flight must be below its peak in the second quarter (the response decays)
-/// or below `quiet_radps` (it is at rest); a failed (diverged) flight is unstable.
+/// body rate in the last quarter of the flight must be below `decay_ratio` times its peak in the second quarter (the
+/// response decays; a limit cycle keeps its amplitude) or below `quiet_radps` (it is at rest); a failed (diverged)
+/// flight is unstable.
 struct StabilityTest {
   InjectionPoint kick_point = InjectionPoint::kActuatorTiltLon;
   double kick = 0.005;
   double kick_time_s = 1.0;
   double kick_length_s = 0.2;
   double quiet_radps = 1e-4;
+  double decay_ratio = 0.9;
 };
 
 /// Whether the flight of `scenario` is stable by `test` (the scenario's actuator path as it is set).
