@@ -88,8 +88,6 @@ if(NOT HELITRACK_SANITIZE)
                    --cli $<TARGET_FILE:helitrack_cli> --source ${PROJECT_SOURCE_DIR}
                    --work ${PROJECT_BINARY_DIR}/report_check)
   set_tests_properties(report_browser PROPERTIES TIMEOUT 300)
-endif()
-if(NOT HELITRACK_SANITIZE)
   # `export --format mcap` read back by @mcap/core (web/node_modules, the same lock file).
   add_test(NAME mcap_export
            COMMAND ${HELITRACK_NODE} ${PROJECT_SOURCE_DIR}/web/test/mcap_export_test.mjs

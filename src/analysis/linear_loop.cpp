@@ -283,7 +283,6 @@ std::vector<std::complex<double>> BrokenLoopResponse(const LinearLoop& loop, int
     command_rows.push_back(loop.CommandRows(k).row(channel));
   }
   const Eigen::VectorXd injection = loop.Injection(channel);
-  const Eigen::MatrixXd monodromy = loop.ScheduleTransition();
   // w_k = A_{N-1} ... A_{k+1} B: the injection of sample k carried to the end of the schedule.
   std::vector<Eigen::VectorXd> carried(static_cast<std::size_t>(big_n));
   Eigen::MatrixXd tail_product = Eigen::MatrixXd::Identity(dim, dim);
@@ -291,6 +290,7 @@ std::vector<std::complex<double>> BrokenLoopResponse(const LinearLoop& loop, int
     carried[static_cast<std::size_t>(k)] = tail_product * injection;
     tail_product = tail_product * transitions[static_cast<std::size_t>(k)];
   }
+  const Eigen::MatrixXd& monodromy = tail_product;  // A_{N-1} ... A_0: the schedule's transition, built above
   // Complex copies made once: the loop below runs per frequency.
   std::vector<Eigen::MatrixXcd> transitions_c;
   std::vector<Eigen::RowVectorXcd> command_rows_c;
