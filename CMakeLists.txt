@@ -100,6 +100,13 @@ target_include_directories(helitrack_analysis PRIVATE ${FFTW3_INCLUDE_DIRS})
 target_link_libraries(helitrack_analysis PUBLIC helitrack_io PRIVATE ${FFTW3_LIBRARIES} fmt::fmt
                       $<BUILD_INTERFACE:helitrack_warnings>)
 
+# Identification: the vehicle's parameters from its flight logs (docs/identification.md). Ceres Solver (Debian's
+# libceres-dev) fits them; only this layer includes its headers.
+find_package(Ceres REQUIRED)
+helitrack_layer(helitrack_identify src/identify/*.cpp)
+target_link_libraries(helitrack_identify PUBLIC helitrack_analysis PRIVATE Ceres::ceres fmt::fmt
+                      $<BUILD_INTERFACE:helitrack_warnings>)
+
 # Tuning: controller settings found by optimisation over studies (NLopt: CRS2-LM then BOBYQA; docs/tuning.md).
 find_package(NLopt REQUIRED)
 helitrack_layer(helitrack_tune src/tune/*.cpp)
@@ -125,7 +132,7 @@ file(GLOB HELITRACK_APP_SOURCES CONFIGURE_DEPENDS apps/*.cpp)
 add_executable(helitrack_cli ${HELITRACK_APP_SOURCES})
 set_target_properties(helitrack_cli PROPERTIES OUTPUT_NAME helitrack)
 target_compile_definitions(helitrack_cli PRIVATE HELITRACK_VERSION="${PROJECT_VERSION}")
-target_link_libraries(helitrack_cli PRIVATE helitrack_analysis helitrack_tune helitrack_study helitrack_io CLI11::CLI11 fmt::fmt
+target_link_libraries(helitrack_cli PRIVATE helitrack_identify helitrack_analysis helitrack_tune helitrack_study helitrack_io CLI11::CLI11 fmt::fmt
                       helitrack_warnings)
 # The report's page and libraries, embedded (cmake/report_assets.cmake, docs/report.md).
 include(cmake/report_assets.cmake)

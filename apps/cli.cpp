@@ -116,6 +116,9 @@ int RunCli(int argc, char** argv) {
   run_cmd->add_flag("--allow-infeasible", run.allow_infeasible,
                     "Fly a reference beyond the controller's thrust or tilt limit (marked in summary.json)");
   run_cmd->add_flag("--report", run.report, "Also write report.html, the flight's HTML page (docs/report.md)");
+  run_cmd->add_flag("--sensor-log", run.sensor_log,
+                    "Also write DIR/sensor_log/: the sensors, actuator commands and excitation as a vehicle records "
+                    "them, for identify (docs/identification.md; needs sensors and an estimator)");
 
   ReportCliOptions report;
   CLI::App* report_cmd = app.add_subcommand(
@@ -262,8 +265,24 @@ int RunCli(int argc, char** argv) {
   analyze_cmd->add_flag("--quiet", analyze.quiet, "Print nothing on success");
   AddAllowLargeWork(analyze_cmd, &analyze.allow_large_work);
 
+  IdentifyCliOptions identify;
+  CLI::App* identify_cmd = app.add_subcommand(
+      "identify", "The vehicle's parameters from its sensor logs (run --sensor-log; docs/identification.md)");
+  identify_cmd->add_option("logs", identify.log_dirs, "Sensor log folders (imu.csv, actuators.csv, ...)")->required();
+  identify_cmd->add_option("--vehicle", identify.vehicle_file, "Start vehicle file (the priors)");
+  identify_cmd->add_option("--scenario", identify.scenario_file,
+                           "Scenario whose plant section gives the model's structure and the delay's prior (and its "
+                           "vehicle the start, unless --vehicle)");
+  identify_cmd->add_option("--parameters", identify.parameters,
+                           "Keys to identify (default: mass, inertias, hub stiffness, rotor torque coefficient, "
+                           "actuator delay, and flapping/servo numbers when on)");
+  identify_cmd->add_option("--out", identify.out_dir, "Results folder (default: results/identify)");
+  AddOverrides(identify_cmd, &identify.overrides, "Override a setting of --scenario, KEY=VALUE (repeatable)");
+  identify_cmd->add_flag("--quiet", identify.quiet, "Print nothing on success");
+
   const std::vector<std::pair<CLI::App*, std::function<int()>>> commands = {
       {analyze_cmd, [&] { return RunAnalyze(analyze); }},
+      {identify_cmd, [&] { return RunIdentify(identify); }},
       {trim_cmd, [&] { return RunTrim(trim); }},
       {run_cmd, [&] { return RunScenario(run); }},
       {report_cmd, [&] { return RunReport(report); }},

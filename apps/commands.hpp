@@ -28,6 +28,7 @@ struct RunCliOptions {
   bool allow_large_work = false;  ///< lift the work limits of io/work_limits.hpp
   bool allow_infeasible = false;  ///< fly a reference beyond the controller's thrust/tilt limits (marked)
   bool report = false;            ///< also write report.html into the result (docs/report.md)
+  bool sensor_log = false;        ///< also write DIR/sensor_log/, what the vehicle records (docs/identification.md)
 };
 
 /// `report`: the HTML page of a run result folder (docs/report.md).
@@ -104,6 +105,18 @@ struct AnalyzeCliOptions {
 };
 
 int RunAnalyze(const AnalyzeCliOptions& options);
+
+/// `identify`: the vehicle's parameters from sensor logs (docs/identification.md).
+struct IdentifyCliOptions {
+  std::vector<std::string> log_dirs;
+  std::string vehicle_file;
+  std::string scenario_file;
+  std::vector<std::string> overrides;
+  std::vector<std::string> parameters;  ///< empty: identify::DefaultParameters
+  std::string out_dir;
+  bool quiet = false;
+};
+int RunIdentify(const IdentifyCliOptions& options);
 /// Catches SIGINT and SIGTERM from now on for `tune`, which ends cleanly on them (exit 130, its folder whole);
 /// main() calls it before anything else when the command is tune, so no moment of the run is left uncaught.
 void CatchStopSignals();

@@ -7,7 +7,7 @@ set -euo pipefail
 packages=(
   g++ cmake ninja-build make pkg-config
   libeigen3-dev libyaml-cpp-dev libcli11-dev libfmt-dev nlohmann-json3-dev
-  libgtest-dev libgmock-dev libbenchmark-dev libdlib-dev libnlopt-cxx-dev libfftw3-dev
+  libgtest-dev libgmock-dev libbenchmark-dev libdlib-dev libnlopt-cxx-dev libfftw3-dev libceres-dev
   python3 python3-matplotlib python3-numpy
   # Optional features, each found by CMake and skipped where absent: Open MPI (studies on a cluster), pybind11 and
   # the Python test and notebook tools (import helitrack), clang's libFuzzer (input fuzzing).

@@ -4,7 +4,7 @@ include(GoogleTest)
 # Unit and property tests: every tests/unit/*_test.cpp goes into one binary.
 file(GLOB HELITRACK_UNIT_TESTS CONFIGURE_DEPENDS ${CMAKE_CURRENT_SOURCE_DIR}/unit/*_test.cpp)
 add_executable(helitrack_tests ${HELITRACK_UNIT_TESTS} ${CMAKE_CURRENT_SOURCE_DIR}/unit/test_util.cpp)
-target_link_libraries(helitrack_tests PRIVATE helitrack helitrack_io helitrack_study helitrack_tune helitrack_analysis GTest::gtest GTest::gtest_main helitrack_warnings)
+target_link_libraries(helitrack_tests PRIVATE helitrack helitrack_io helitrack_study helitrack_tune helitrack_analysis helitrack_identify GTest::gtest GTest::gtest_main helitrack_warnings)
 # Shared test support (tests/support/*.hpp, header-only), also used by bench/.
 target_include_directories(helitrack_tests PRIVATE ${CMAKE_CURRENT_SOURCE_DIR})
 target_compile_definitions(helitrack_tests PRIVATE

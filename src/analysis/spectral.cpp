@@ -2,6 +2,8 @@
 
 #include <fftw3.h>
 
+#include <Eigen/Dense>
+
 #include <algorithm>
 #include <cmath>
 #include <limits>
@@ -175,6 +177,89 @@ std::vector<double> LogFrequencies(double low_hz, double high_hz, int count) {
   for (int i = 0; i < count; ++i)
     f[i] = count == 1 ? low_hz : low_hz * std::pow(high_hz / low_hz, static_cast<double>(i) / (count - 1));
   return f;
+}
+
+FrequencyResponse InstrumentalResponses::Pair(std::size_t output, std::size_t input) const {
+  FrequencyResponse r;
+  r.frequency_hz = frequency_hz;
+  r.response = response.at(output).at(input);
+  r.coherence = coherence.at(output);
+  for (const double g : r.coherence) r.random_error.push_back(RandomError(g, averages));
+  return r;
+}
+
+InstrumentalResponses InstrumentalResponsesOf(const std::vector<std::span<const double>>& excitations,
+                                              const std::vector<std::span<const double>>& inputs,
+                                              const std::vector<std::span<const double>>& outputs, double dt_s,
+                                              int segment) {
+  const std::size_t m = excitations.size(), n_out = outputs.size();
+  if (m == 0 || inputs.size() != m)
+    throw std::invalid_argument("spectra: one excitation per input is needed (" + std::to_string(m) +
+                                " excitations, " + std::to_string(inputs.size()) + " inputs)");
+  const std::size_t length = excitations.front().size();
+  for (const auto* group : {&excitations, &inputs, &outputs})
+    for (const std::span<const double>& record : *group)
+      if (record.size() != length) throw std::invalid_argument("spectra: the records differ in length");
+  if (!(dt_s > 0.0) || !std::isfinite(dt_s)) throw std::invalid_argument("spectra: the sample time must be positive");
+  if (segment < 8 || static_cast<std::size_t>(segment) > length)
+    throw std::invalid_argument("spectra: a segment of " + std::to_string(segment) + " samples for a record of " +
+                                std::to_string(length));
+  const int n = segment, half = n / 2;
+  const double pi = 3.14159265358979323846;
+  std::vector<double> window(static_cast<std::size_t>(n));
+  for (int i = 0; i < n; ++i) window[i] = 0.5 - 0.5 * std::cos(2.0 * pi * i / n);  // periodic Hann
+  using CMatrix = Eigen::MatrixXcd;
+  // Per bin: S_dd (m x m), S_du (m x m), S_dy (m x n_out), S_yy (n_out).
+  std::vector<CMatrix> s_dd(half, CMatrix::Zero(m, m)), s_du(half, CMatrix::Zero(m, m)),
+      s_dy(half, CMatrix::Zero(m, n_out));
+  std::vector<Eigen::VectorXd> s_yy(half, Eigen::VectorXd::Zero(n_out));
+  RealFft fft(n);
+  // The spectra of one segment of every record: d, u, y in that order.
+  std::vector<std::span<const double>> records = excitations;
+  records.insert(records.end(), inputs.begin(), inputs.end());
+  records.insert(records.end(), outputs.begin(), outputs.end());
+  Eigen::MatrixXcd bins(half, records.size());
+  InstrumentalResponses r;
+  const std::size_t hop = static_cast<std::size_t>(std::max(1, n / 2));
+  for (std::size_t start = 0; start + n <= length; start += hop) {
+    for (std::size_t c = 0; c < records.size(); ++c) {
+      const std::span<const double> xs = records[c].subspan(start, n);
+      const double mean = Mean(xs);
+      for (int i = 0; i < n; ++i) fft.input()[i] = window[i] * (xs[i] - mean);
+      fft.Execute();
+      for (int k = 1; k <= half; ++k) bins(k - 1, static_cast<Eigen::Index>(c)) = fft.Bin(k);
+    }
+    for (int k = 0; k < half; ++k) {
+      const Eigen::VectorXcd d = bins.row(k).segment(0, m).transpose();
+      const Eigen::VectorXcd u = bins.row(k).segment(m, m).transpose();
+      const Eigen::VectorXcd y = bins.row(k).segment(2 * m, n_out).transpose();
+      s_dd[k] += d.conjugate() * d.transpose();
+      s_du[k] += d.conjugate() * u.transpose();
+      s_dy[k] += d.conjugate() * y.transpose();
+      s_yy[k] += y.cwiseAbs2();
+    }
+    ++r.averages;
+  }
+  r.frequency_hz.resize(half);
+  for (int k = 1; k <= half; ++k) r.frequency_hz[k - 1] = k / (n * dt_s);
+  r.response.assign(n_out, std::vector<std::vector<std::complex<double>>>(m, std::vector<std::complex<double>>(half)));
+  r.coherence.assign(n_out, std::vector<double>(half, 0.0));
+  for (int k = 0; k < half; ++k) {
+    // A bin where some excitation has no power (or two are proportional) determines no full H: coherence 0.
+    const Eigen::JacobiSVD<CMatrix> svd_du(s_du[k]), svd_dd(s_dd[k]);
+    const double cond_du = svd_du.singularValues()(m - 1) / std::max(svd_du.singularValues()(0), 1e-300);
+    const double cond_dd = svd_dd.singularValues()(m - 1) / std::max(svd_dd.singularValues()(0), 1e-300);
+    const bool determined = cond_du > 1e-8 && cond_dd > 1e-8;
+    const CMatrix h = determined ? CMatrix(s_du[k].fullPivLu().solve(s_dy[k])) : CMatrix::Zero(m, n_out);
+    for (std::size_t o = 0; o < n_out; ++o) {
+      for (std::size_t i = 0; i < m; ++i) r.response[o][i][k] = h(static_cast<Eigen::Index>(i), static_cast<Eigen::Index>(o));
+      if (!determined || !(s_yy[k](o) > 0.0)) continue;
+      const Eigen::VectorXcd s = s_dy[k].col(static_cast<Eigen::Index>(o));
+      const std::complex<double> explained = s.dot(s_dd[k].fullPivLu().solve(s));  // s^H S_dd^-1 s
+      r.coherence[o][k] = std::clamp(explained.real() / s_yy[k](o), 0.0, 1.0);
+    }
+  }
+  return r;
 }
 
 }  // namespace helitrack::analysis

@@ -517,6 +517,23 @@ ConfigReader ConfigReader::Child(const std::string& key) {
   return child;
 }
 
+std::vector<ConfigReader> ConfigReader::Items(const std::string& key) {
+  const YAML::Node n = Get(key);
+  std::vector<ConfigReader> items;
+  if (!n || n.IsNull()) return items;
+  if (!n.IsSequence()) throw ConfigError(FieldError(Path(key), "a list of maps", Describe(n)));
+  // The record's array is sized first: its elements' addresses, held by the item readers, then stay put.
+  nlohmann::json& list = (*resolved_)[key];
+  list = nlohmann::json::array();
+  for (std::size_t i = 0; i < n.size(); ++i) list.push_back(nlohmann::json::object());
+  for (std::size_t i = 0; i < n.size(); ++i) {
+    ConfigReader item(n[i], Path(key) + "[" + std::to_string(i) + "]", &list[i]);
+    item.owned_resolved_ = owned_resolved_;
+    items.push_back(std::move(item));
+  }
+  return items;
+}
+
 namespace {
 
 bool IsFieldChar(char c) { return std::isalnum(static_cast<unsigned char>(c)) || c == '_' || c == '.'; }

@@ -98,6 +98,72 @@ void ReplaceControllerSection(YAML::Node root, const std::string& file, std::vec
   root["controller"] = section;
 }
 
+// The `excitation:` list (docs/identification.md): each element a point, a type and that type's fields; the signal
+// is held at the controller period unless the element says otherwise (a flight computer injects at its loop rate).
+std::vector<ScenarioExcitation> ReadExcitation(ConfigReader* r, double controller_period_s, double duration_s,
+                                               bool sensing) {
+  std::vector<ScenarioExcitation> excitation;
+  std::vector<ConfigReader> items = r->Items("excitation");
+  for (ConfigReader& item : items) {
+    ScenarioExcitation e;
+    std::string point;
+    item.Read("point", &point);
+    const std::optional<InjectionPoint> found = InjectionPointFromName(point);
+    if (!found) {
+      std::string names;
+      for (const auto& [name, p] : InjectionPointNames()) (names += names.empty() ? "" : "|") += name;
+      throw ConfigError(OneOfMessage(item.Path("point"), names, point));
+    }
+    e.point = *found;
+    if (!sensing && point.rfind("sensor.", 0) == 0)
+      throw ConfigError(FieldError(item.Path("point"), "a point the flight has (sensor points need sensors and an "
+                                                       "estimator)", point));
+    std::string type = "log_chirp";
+    item.Read("type", &type);
+    if (type == "log_chirp") {
+      LogChirpSettings c;
+      c.hold_period_s = controller_period_s;
+      for (auto [key, member] : {std::pair{"magnitude", &c.magnitude}, {"start_frequency_hz", &c.start_frequency_hz},
+                                 {"stop_frequency_hz", &c.stop_frequency_hz}, {"hold_s", &c.hold_s},
+                                 {"sweep_s", &c.sweep_s}, {"fade_in_s", &c.fade_in_s}, {"fade_out_s", &c.fade_out_s},
+                                 {"start_time_s", &c.start_time_s}, {"hold_period_s", &c.hold_period_s}})
+        item.Read(key, member);
+      e.signal = c;
+    } else if (type == "multisine") {
+      MultisineSettings m;
+      m.hold_period_s = controller_period_s;
+      for (auto [key, member] : {std::pair{"magnitude", &m.magnitude}, {"low_frequency_hz", &m.low_frequency_hz},
+                                 {"high_frequency_hz", &m.high_frequency_hz}, {"period_s", &m.period_s},
+                                 {"duration_s", &m.duration_s}, {"fade_in_s", &m.fade_in_s},
+                                 {"fade_out_s", &m.fade_out_s}, {"start_time_s", &m.start_time_s},
+                                 {"hold_period_s", &m.hold_period_s}})
+        item.Read(key, member);
+      item.Read("axis_index", &m.axis_index);
+      item.Read("axis_count", &m.axis_count);
+      e.signal = m;
+    } else if (type == "doublet" || type == "3211") {
+      PulseTrainSettings p;
+      p.type = type == "doublet" ? PulseTrainType::kDoublet : PulseTrainType::kThreeTwoOneOne;
+      p.hold_period_s = controller_period_s;
+      for (auto [key, member] : {std::pair{"magnitude", &p.magnitude}, {"pulse_s", &p.pulse_s},
+                                 {"start_time_s", &p.start_time_s}, {"hold_period_s", &p.hold_period_s}})
+        item.Read(key, member);
+      e.signal = p;
+    } else {
+      throw ConfigError(OneOfMessage(item.Path("type"), "log_chirp|multisine|doublet|3211", type));
+    }
+    item.Finish();
+    if (const auto error = ValidateExcitation(e.signal)) throw ConfigError(item.Path(*error));
+    if (ExcitationEndS(e.signal) > duration_s + 1e-9)
+      throw ConfigError(FieldError(item.Path("start_time_s"),
+                                   "early enough for the signal to end by duration_s (" + FormatNumber(duration_s) +
+                                       " s; it ends at " + FormatNumber(ExcitationEndS(e.signal)) + " s)",
+                                   std::visit([](const auto& s) { return s.start_time_s; }, e.signal)));
+    excitation.push_back(std::move(e));
+  }
+  return excitation;
+}
+
 void ReadState(ConfigReader r, PlantState* s) {
   r.Read("position_ned_m", &s->position_ned_m);
   r.Read("velocity_ned_mps", &s->velocity_ned_mps);
@@ -266,6 +332,7 @@ Scenario LoadScenarioFromRoot(YAML::Node root, const std::string& path, const fs
     sc.simulation.sensing.sensors = context.sensors.settings;
     sc.simulation.sensing.make_estimator = MakeEstimatorFactory(sc.estimator);
   }
+  sc.excitation = ReadExcitation(&r, period, sc.simulation.duration_s, sc.simulation.sensing.Active());
   r.Finish();
   sc.input_files = {path};
   if (!vehicle_file.empty()) sc.input_files.push_back(vehicle_file);

@@ -14,7 +14,7 @@
 #include <string>
 #include <vector>
 
-#include "helitrack/analysis/excitation.hpp"
+#include "helitrack/sim/excitation.hpp"
 #include "helitrack/analysis/loop_break.hpp"
 #include "helitrack/analysis/margins.hpp"
 #include "helitrack/analysis/spectral.hpp"

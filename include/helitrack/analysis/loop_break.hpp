@@ -9,7 +9,7 @@
 #include <string>
 #include <vector>
 
-#include "helitrack/analysis/excitation.hpp"
+#include "helitrack/sim/excitation.hpp"
 #include "helitrack/analysis/margins.hpp"
 #include "helitrack/analysis/spectral.hpp"
 #include "helitrack/io/scenario_io.hpp"

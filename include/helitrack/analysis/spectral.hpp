@@ -53,3 +53,32 @@ FrequencyResponse CompositeResponse(const std::vector<FrequencyResponse>& per_wi
 std::vector<double> LogFrequencies(double low_hz, double high_hz, int count);
 
 }  // namespace helitrack::analysis
+
+namespace helitrack::analysis {
+
+/// Frequency responses of a multi-input system measured in closed loop, one excitation per input as its instrument
+/// (the instrumental-variable estimate of closed-loop identification; Ljung, "System Identification", 2nd ed.,
+/// sec. 13.4; Tischler and Remple ch. 5). With y = H u + noise and each excitation d_i uncorrelated with the noise,
+/// the cross-spectra give S_dy = S_du H^T at every bin, so H = (S_du^-1 S_dy)^T whatever the feedback makes u:
+/// inputs that the loop moves together (the controller answers one channel's excitation on all four) are told
+/// apart, where the ratio of one excitation's spectra would credit one input with the others' effect.
+struct InstrumentalResponses {
+  std::vector<double> frequency_hz;
+  /// response[o][i][k]: output o from input i at bin k.
+  std::vector<std::vector<std::vector<std::complex<double>>>> response;
+  /// coherence[o][k]: the multiple coherence of output o with all the excitations, s^H S_dd^-1 s / S_yy (0 at a
+  /// bin where the excitations' cross-spectral matrix is singular: some input is not excited there).
+  std::vector<std::vector<double>> coherence;
+  int averages = 0;
+  /// One input-output pair as a FrequencyResponse (the output's multiple coherence as its coherence).
+  [[nodiscard]] FrequencyResponse Pair(std::size_t output, std::size_t input) const;
+};
+
+/// Welch's estimate (as WelchCrossSpectra) of every response from `inputs` to `outputs` with `excitations` as
+/// instruments (as many as inputs). Records of one length; throws std::invalid_argument otherwise.
+InstrumentalResponses InstrumentalResponsesOf(const std::vector<std::span<const double>>& excitations,
+                                              const std::vector<std::span<const double>>& inputs,
+                                              const std::vector<std::span<const double>>& outputs, double dt_s,
+                                              int segment);
+
+}  // namespace helitrack::analysis

@@ -145,6 +145,9 @@ class ConfigReader {
   bool Has(const std::string& key) const;
   /// A nested map (absent reads as empty). The child must be finished before its parent.
   ConfigReader Child(const std::string& key);
+  /// A list of maps (absent reads as empty): one reader per element, its path "key[i]". Each must be finished
+  /// before this reader.
+  std::vector<ConfigReader> Items(const std::string& key);
   /// Marks a key as handled without reading it (e.g. a file reference resolved elsewhere).
   void Consume(const std::string& key);
   /// Every key present must have been read: an unknown key is a ConfigError naming it.

@@ -18,9 +18,18 @@
 #include "helitrack/io/kinds/sensor_kinds.hpp"
 #include "helitrack/io/kinds/trajectory_kinds.hpp"
 #include "helitrack/model/parameters.hpp"
+#include "helitrack/sim/closed_loop.hpp"
+#include "helitrack/sim/excitation.hpp"
 #include "helitrack/sim/simulation.hpp"
 
 namespace helitrack::io {
+
+/// One signal of a scenario's `excitation:` section (docs/identification.md): where it enters the closed loop and
+/// what it is. Every flight of the scenario injects it (run, studies, the tuner, Python).
+struct ScenarioExcitation {
+  InjectionPoint point = InjectionPoint::kActuatorTiltLon;
+  ExcitationSettings signal;
+};
 
 struct Scenario {
   std::string name;
@@ -37,6 +46,7 @@ struct Scenario {
   std::string sensor_profile = "perfect";  ///< `sensors.profile`: its numbers are simulation.sensing.sensors
   /// `estimator:`; simulation.sensing.make_estimator builds it (MakeEstimatorFactory), none for perfect.
   EstimatorConfig estimator;
+  std::vector<ScenarioExcitation> excitation;  ///< `excitation:`, in the file's order
   nlohmann::json resolved;  ///< every setting used, as resolved (defaults included)
   /// What the user should know about how the files and options combined (e.g. scenario settings of a controller
   /// that a command-line controller replaced); one line each, printed by the CLI.

@@ -11,6 +11,9 @@ namespace helitrack::io {
 /// ConfigError naming the key on an unknown key, a wrong type, or a non-physical value.
 HelicopterParameters ReadVehicle(ConfigReader& reader);
 
+/// The vehicle as a vehicle file's text (every key, 17 significant digits: LoadVehicleFile reads back the same
+/// doubles), after `header`'s lines as comments.
+std::string VehicleYaml(const HelicopterParameters& params, const std::string& header);
 /// Loads and validates a vehicle file.
 HelicopterParameters LoadVehicleFile(const std::string& path, nlohmann::json* resolved = nullptr);
 
