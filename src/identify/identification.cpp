@@ -6,6 +6,7 @@
 #include <algorithm>
 #include <cmath>
 #include <functional>
+#include <limits>
 #include <map>
 #include <numeric>
 #include <stdexcept>
@@ -335,7 +336,8 @@ struct CiferCost {
 struct FitOutcome {
   std::vector<double> x;
   double cost = 0.0;     ///< Ceres's: 1/2 sum r^2
-  Eigen::MatrixXd jtj;   ///< at the solution, in x
+  Eigen::MatrixXd jacobian;   ///< of the residuals at the solution, in x
+  Eigen::VectorXd residuals;
   int iterations = 0;
   bool converged = false;
 };
@@ -373,11 +375,13 @@ FitOutcome Fit(const FitContext& c, int max_iterations) {
   out.converged = summary.termination_type == ceres::CONVERGENCE;
   out.cost = summary.final_cost;
   ceres::CRSMatrix jacobian;
-  problem.Evaluate(ceres::Problem::EvaluateOptions(), nullptr, nullptr, nullptr, &jacobian);
+  std::vector<double> residuals;
+  problem.Evaluate(ceres::Problem::EvaluateOptions(), nullptr, &residuals, nullptr, &jacobian);
+  out.residuals = Eigen::Map<const Eigen::VectorXd>(residuals.data(), static_cast<Eigen::Index>(residuals.size()));
   Eigen::MatrixXd j = Eigen::MatrixXd::Zero(jacobian.num_rows, jacobian.num_cols);
   for (int r = 0; r < jacobian.num_rows; ++r)
     for (int k = jacobian.rows[r]; k < jacobian.rows[r + 1]; ++k) j(r, jacobian.cols[k]) = jacobian.values[k];
-  out.jtj = j.transpose() * j;
+  out.jacobian = j;
   return out;
 }
 
@@ -517,8 +521,16 @@ IdentificationResult Identify(const std::vector<SensorLog>& logs, const VehicleM
       const auto output_index = static_cast<std::size_t>(&output - OutputTable().data());
       const auto found = std::find(inputs.begin(), inputs.end(), InputIndex(settings.pairs[p].input));
       if (found == inputs.end()) continue;
-      per_pair[p].per_window.push_back(
-          combined.Pair(output_index, static_cast<std::size_t>(found - inputs.begin())));
+      // A window resolves a frequency with at least two cycles in it (Tischler and Remple, sec. 8.4): below that
+      // the window's leakage biases the ratio of spectra where the response is steep (the rates' 1/s).
+      analysis::FrequencyResponse pair_window =
+          combined.Pair(output_index, static_cast<std::size_t>(found - inputs.begin()));
+      for (std::size_t k = 0; k < pair_window.size(); ++k)
+        if (pair_window.frequency_hz[k] < 5.0 / window_s) {
+          pair_window.coherence[k] = 0.0;
+          pair_window.random_error[k] = std::numeric_limits<double>::infinity();
+        }
+      per_pair[p].per_window.push_back(std::move(pair_window));
     }
   }
 
@@ -597,13 +609,36 @@ IdentificationResult Identify(const std::vector<SensorLog>& logs, const VehicleM
     result.iterations += outcome.iterations;
     const VehicleModel fitted = context.ModelAt(outcome.x.data());
     const auto p = static_cast<Eigen::Index>(free.size());
-    const double dof = std::max(1.0, static_cast<double>(2 * context.points.size()) - static_cast<double>(p));
-    const double s2 = 2.0 * outcome.cost / dof;  // the residuals' variance
-    const Eigen::JacobiSVD<Eigen::MatrixXd> svd(outcome.jtj, Eigen::ComputeFullU | Eigen::ComputeFullV);
-    Eigen::VectorXd inverse_sv = svd.singularValues();
-    for (Eigen::Index i = 0; i < p; ++i)
-      inverse_sv(i) = inverse_sv(i) > 1e-12 * svd.singularValues()(0) ? 1.0 / inverse_sv(i) : 1e12;
-    covariance = s2 * svd.matrixV() * inverse_sv.asDiagonal() * svd.matrixU().transpose();
+    // The estimator's covariance, the sandwich A^-1 B A^-1 with A = J^T J and B = sum_r sigma_g(r)^2 J_r^T J_r:
+    // each response's magnitude and phase residuals have a variance of their own (a weak coupling's estimate is
+    // noisier than an on-axis one), estimated from that group's residuals at the solution. A direction the
+    // responses do not see (an eigenvalue of A below 1e-12 of the largest) gets the variance of that floor, so the
+    // parameters along it show a huge bound (and are held) while the covariance stays symmetric and positive.
+    const Eigen::Index rows = outcome.jacobian.rows();
+    std::map<std::size_t, std::pair<double, int>> group;  // 2 pair + (0 magnitude, 1 phase) -> (sum r^2, count)
+    for (Eigen::Index r = 0; r < rows; ++r) {
+      auto& g = group[2 * context.points[static_cast<std::size_t>(r / 2)].pair + static_cast<std::size_t>(r % 2)];
+      g.first += outcome.residuals(r) * outcome.residuals(r);
+      ++g.second;
+    }
+    Eigen::MatrixXd a = outcome.jacobian.transpose() * outcome.jacobian;
+    Eigen::MatrixXd b = Eigen::MatrixXd::Zero(p, p);
+    for (Eigen::Index r = 0; r < rows; ++r) {
+      const auto& g = group[2 * context.points[static_cast<std::size_t>(r / 2)].pair + static_cast<std::size_t>(r % 2)];
+      const double variance = g.first / std::max(1, g.second);
+      b += variance * outcome.jacobian.row(r).transpose() * outcome.jacobian.row(r);
+    }
+    const Eigen::SelfAdjointEigenSolver<Eigen::MatrixXd> eigen(a);
+    const double floor = 1e-12 * std::max(eigen.eigenvalues().maxCoeff(), 1e-300);
+    const double pooled = outcome.residuals.squaredNorm() / static_cast<double>(std::max<Eigen::Index>(1, rows));
+    Eigen::VectorXd inverse = Eigen::VectorXd::Zero(p), unseen = Eigen::VectorXd::Zero(p);
+    for (Eigen::Index i = 0; i < p; ++i) {
+      if (eigen.eigenvalues()(i) > floor) inverse(i) = 1.0 / eigen.eigenvalues()(i);
+      else unseen(i) = pooled / floor;
+    }
+    const Eigen::MatrixXd& v = eigen.eigenvectors();
+    const Eigen::MatrixXd a_inverse = v * inverse.asDiagonal() * v.transpose();
+    covariance = a_inverse * b * a_inverse + v * unseen.asDiagonal() * v.transpose();
     cramer_rao.assign(free.size(), 0.0);
     insensitivity.assign(free.size(), 0.0);
     values.assign(free.size(), 0.0);
@@ -615,7 +650,8 @@ IdentificationResult Identify(const std::vector<SensorLog>& logs, const VehicleM
       values[i] = ParameterValue(fitted, free[i]);
       const double scale = context.Scale(i, values[i]);
       sigma[i] = std::abs(scale) * std::sqrt(std::max(0.0, covariance(ii, ii)));
-      const double insensitive = std::abs(scale) * std::sqrt(s2 / std::max(outcome.jtj(ii, ii), 1e-300));
+      // The bound were this the only free parameter: the sandwich's one-parameter form sqrt(B_ii) / A_ii.
+      const double insensitive = std::abs(scale) * std::sqrt(std::max(b(ii, ii), 0.0)) / std::max(a(ii, ii), 1e-300);
       // The delay may be near 0: its bounds are taken relative to at least one sample period.
       const double reference = Access(free[i]).positive ? std::abs(values[i]) : std::max(std::abs(values[i]), dt);
       cramer_rao[i] = 100.0 * sigma[i] / reference;

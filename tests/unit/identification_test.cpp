@@ -1,25 +1,51 @@
-// Identification (docs/identification.md): the instrumental-variable responses against a two-input loop whose
-// responses are known exactly, the excitation signals' shapes, the sensor log's files, and the X-Cell's parameters
-// recovered from a logged closed-loop flight of a vehicle that is not the start file's.
+// Identification (docs/identification.md): the instrumental-variable responses against a two-input loop under
+// feedback whose responses are known exactly, the excitation signals' shapes and spectra, the sensor log's files,
+// the scenario's excitation section, and the parameters of a helicopter that is not the start file's recovered from
+// its logged closed-loop flight: within 5 % of the truth, inside their 95 % bounds over seeds, the same from starts
+// 30 % off, what the log cannot separate held and said so, and the controller designed on the result flying the
+// truth as the one designed on the truth does.
 #include <gtest/gtest.h>
 
 #include <algorithm>
 #include <cmath>
 #include <complex>
-#include <cstdio>
+#include <filesystem>
+#include <fstream>
+#include <functional>
+#include <map>
+#include <random>
 #include <string>
 #include <vector>
 
+#include "helitrack/analysis/spectral.hpp"
 #include "helitrack/identify/identification.hpp"
 #include "helitrack/io/scenario_flight.hpp"
 #include "helitrack/io/scenario_io.hpp"
+#include "helitrack/io/sensor_log_csv.hpp"
+#include "helitrack/io/vehicle_io.hpp"
+#include "helitrack/sim/excitation.hpp"
+#include "helitrack/sim/metrics.hpp"
 #include "helitrack/sim/sensor_log.hpp"
 #include "test_util.hpp"
+
+#if defined(__SANITIZE_ADDRESS__)
+#define HELITRACK_TEST_SANITIZED 1
+#elif defined(__has_feature)
+#if __has_feature(address_sanitizer)
+#define HELITRACK_TEST_SANITIZED 1
+#endif
+#endif
 
 namespace helitrack::identify {
 namespace {
 
-// A scenario's flight with its sensor log recorded.
+namespace fs = std::filesystem;
+using C = std::complex<double>;
+constexpr double kPi = 3.14159265358979323846;
+
+std::string Source(const std::string& relative) { return std::string(test::SourceDir()) + "/" + relative; }
+
+// A scenario's flight with its sensor log recorded, as `run --sensor-log` records it.
 SensorLog FlyLogged(io::Scenario scenario) {
   SensorLogRecorder recorder;
   scenario.simulation.sensing.make_estimator = recorder.Wrap(scenario.simulation.sensing.make_estimator);
@@ -35,39 +61,347 @@ SensorLog FlyLogged(io::Scenario scenario) {
   return recorder.TakeLog();
 }
 
-TEST(Identification, Explore) {
-  const io::Scenario scenario = io::LoadScenario(std::string(test::SourceDir()) + "/config/identify/hover_chirps_rtk.yaml");
-  const SensorLog log = FlyLogged(scenario);
-  VehicleModel truth;
-  truth.vehicle = scenario.vehicle;
-  truth.plant = scenario.simulation.plant;
-  truth.actuator_delay_s = scenario.simulation.actuators.delay_s;
-  VehicleModel start = truth;
-  for (const std::string& k : DefaultParameters(truth))
-    if (k != "plant.actuator_delay_s" && k != "tail_rotor_hub_m[2]") SetParameterValue(&start, k, 1.3 * ParameterValue(truth, k));
-  start.actuator_delay_s = 0.0;
-  IdentificationSettings settings;
-  settings.parameters = DefaultParameters(truth);
-  settings.parameters.erase(std::find(settings.parameters.begin(), settings.parameters.end(), "tail_rotor_hub_m[2]"));
-  const IdentificationResult r = Identify({log}, start, settings);
-  for (const IdentifiedParameter& p : r.parameters)
-    std::printf("%-36s prior %10.5g est %10.5g truth %10.5g sigma %9.3g CR %6.2f%% I %6.2f%% %s\n", p.key.c_str(),
-                p.prior, p.estimate, ParameterValue(truth, p.key), p.sigma, p.cramer_rao_percent,
-                p.insensitivity_percent, p.note.c_str());
-  for (const PairFit& f : r.pairs)
-    std::printf("%s <- %s: J %.1f over %d points\n", f.pair.output.c_str(), f.pair.input.c_str(), f.cost, f.points);
-  for (const PairFit& f : r.pairs) {
-    if (f.pair.output != "accel.z_mps2") continue;
-    for (std::size_t k = 0; k < f.measured.size(); ++k)
-      std::printf("  f %.3f  meas %.2f dB %.1f deg  model %.2f dB %.1f deg coh %.3f %d\n", f.measured.frequency_hz[k],
-                  20 * std::log10(std::abs(f.measured.response[k])), std::arg(f.measured.response[k]) * 57.3,
-                  20 * std::log10(std::abs(f.model[k])), std::arg(f.model[k]) * 57.3, f.measured.coherence[k],
-                  int(f.fitted[k]));
+// The world of the identification examples and its truth as a model.
+VehicleModel UnknownTruth() {
+  VehicleModel m;
+  m.vehicle = io::LoadVehicleFile(Source("config/identify/unknown_vehicle.yaml"));
+  m.actuator_delay_s = 0.015;  // hover_chirps_rtk.yaml's plant.actuator_delay_s
+  return m;
+}
+
+// The start: the X-Cell file, what the user of the unknown helicopter has.
+VehicleModel XcellStart() {
+  VehicleModel m;
+  m.vehicle = io::LoadVehicleFile(Source("config/vehicles/xcell60.yaml"));
+  return m;
+}
+
+const SensorLog& ChirpLog(int seed) {
+  static std::map<int, SensorLog> logs;
+  auto it = logs.find(seed);
+  if (it == logs.end())
+    it = logs.emplace(seed, FlyLogged(io::LoadScenario(Source("config/identify/hover_chirps_rtk.yaml"),
+                                                       {{"sensors.seed=" + std::to_string(seed)}, ""})))
+             .first;
+  return it->second;
+}
+
+// --- The instrumental-variable responses ------------------------------------------------------------------------
+
+// Two first-order channels with cross-coupling, y = G u + w, under a feedback u = d - K y that mixes both outputs
+// into both inputs. G is known: y_i(z) = sum_j b_ij / (z - a_i) u_j.
+TEST(InstrumentalResponses, RecoverEveryChannelUnderFeedbackWhereOneExcitationsRatioIsBiased) {
+  const double a[2] = {0.9, 0.8};
+  const double b[2][2] = {{0.1, 0.08}, {0.03, 0.2}};
+  const double k[2][2] = {{0.5, 0.3}, {0.6, 0.4}};
+  const std::size_t n = 1 << 18;
+  std::mt19937_64 rng(7);
+  std::normal_distribution<double> unit(0.0, 1.0);
+  std::vector<double> d1(n), d2(n), u1(n), u2(n), y1(n), y2(n);
+  double x1 = 0.0, x2 = 0.0;
+  for (std::size_t t = 0; t < n; ++t) {
+    d1[t] = unit(rng);
+    d2[t] = unit(rng);
+    y1[t] = x1 + 0.2 * unit(rng);  // measurement noise, fed back: u correlates with it
+    y2[t] = x2 + 0.2 * unit(rng);
+    u1[t] = d1[t] - k[0][0] * y1[t] - k[0][1] * y2[t];
+    u2[t] = d2[t] - k[1][0] * y1[t] - k[1][1] * y2[t];
+    x1 = a[0] * x1 + b[0][0] * u1[t] + b[0][1] * u2[t];
+    x2 = a[1] * x2 + b[1][0] * u1[t] + b[1][1] * u2[t];
   }
-  for (const IdentifiedCombination& c : r.combinations)
-    std::printf("%s = %.5g +- %.3g\n", c.name.c_str(), c.estimate, c.sigma);
-  for (const std::string& n : r.notes) std::printf("note: %s\n", n.c_str());
-  std::printf("average J %.1f, iterations %d\n", r.average_cost, r.iterations);
+  const double dt = 0.01;
+  const analysis::InstrumentalResponses r =
+      analysis::InstrumentalResponsesOf({d1, d2}, {u1, u2}, {y1, y2}, dt, 1024);
+  const analysis::FrequencyResponse single = analysis::FrequencyResponseOf(d1, y1, dt, 1024);
+  const analysis::FrequencyResponse single_u = analysis::FrequencyResponseOf(d1, u1, dt, 1024);
+  double worst_iv = 0.0, worst_single = 0.0;
+  // The bins up to a quarter of the Nyquist frequency, where both outputs' coherence is above 0.5.
+  for (std::size_t bin = 4; bin < r.frequency_hz.size() / 4; bin += 10) {
+    if (r.coherence[0][bin] < 0.5 || r.coherence[1][bin] < 0.5) continue;
+    const C z = std::exp(C(0.0, 2.0 * kPi * r.frequency_hz[bin] * dt));
+    // Each error relative to the output's larger channel: a weak cross-coupling's own scale is the noise's.
+    for (int o = 0; o < 2; ++o) {
+      const double scale = std::max(std::abs(b[o][0]), std::abs(b[o][1])) / std::abs(z - a[o]);
+      for (int i = 0; i < 2; ++i)
+        worst_iv = std::max(worst_iv, std::abs(r.response[o][i][bin] - b[o][i] / (z - a[o])) / scale);
+    }
+    const C exact11 = b[0][0] / (z - a[0]);
+    worst_single = std::max(worst_single, std::abs(single.response[bin] / single_u.response[bin] / exact11 - 1.0));
+  }
+  // Every channel within 8 % (magnitude and phase together; the noise is 20 % of the outputs), where the least-
+  // squares MIMO estimate with the inputs as their own regressors (H1) is off by 15 %.
+  EXPECT_LT(worst_iv, 0.08);
+  EXPECT_GT(worst_single, 0.20);  // one excitation's ratio credits u1 with u2's effect
+}
+
+// --- Excitation signals -----------------------------------------------------------------------------------------
+
+TEST(Excitation, TheMultisineHasItsHarmonicsAtOneAmplitudeWithALowPeakAndDisjointAxes) {
+  MultisineSettings s;
+  s.magnitude = 0.02;
+  s.low_frequency_hz = 0.2;
+  s.high_frequency_hz = 4.0;
+  s.period_s = 10.0;
+  s.duration_s = 10.0;
+  s.fade_in_s = s.fade_out_s = 0.0;
+  s.axis_count = 2;
+  ASSERT_FALSE(ValidateMultisine(s).has_value());
+  const Multisine first(s);
+  s.axis_index = 1;
+  const Multisine second(s);
+  // Harmonics k = 2 .. 40 dealt out: even to axis 0, odd to axis 1, none twice.
+  std::vector<double> all = first.frequencies_hz();
+  all.insert(all.end(), second.frequencies_hz().begin(), second.frequencies_hz().end());
+  std::sort(all.begin(), all.end());
+  ASSERT_EQ(all.size(), 39u);
+  for (std::size_t i = 0; i < all.size(); ++i) EXPECT_NEAR(all[i], 0.1 * static_cast<double>(i + 2), 1e-12);
+  // Over one period: the peak is the magnitude; each harmonic's Fourier amplitude is the component amplitude and
+  // nothing lies between them; Schroeder's phases keep the crest factor (peak / rms) below 2 where equal phases
+  // give sqrt(2 K) = 6.2.
+  const int samples = 20000;
+  double peak = 0.0, sum_sq = 0.0;
+  for (int j = 0; j < samples; ++j) {
+    const double v = first(10.0 * j / samples);
+    peak = std::max(peak, std::abs(v));
+    sum_sq += v * v;
+  }
+  EXPECT_NEAR(peak, 0.02, 2e-4);
+  EXPECT_LT(peak / std::sqrt(sum_sq / samples), 2.0);
+  for (const double f : {0.2, 0.3, 0.4, 1.1, 4.0}) {
+    C c = 0.0;
+    for (int j = 0; j < samples; ++j) {
+      const double t = 10.0 * j / samples;
+      c += first(t) * std::exp(C(0.0, -2.0 * kPi * f * t));
+    }
+    const double amplitude = 2.0 * std::abs(c) / samples;
+    const bool own = std::abs(std::fmod(f * 10.0 + 1e-9, 2.0)) < 1e-6;
+    EXPECT_NEAR(amplitude, own ? first.component_amplitude() : 0.0, 1e-6) << f;
+  }
+}
+
+TEST(Excitation, PulseTrainsHaveTheirShapes) {
+  PulseTrainSettings s;
+  s.type = PulseTrainType::kThreeTwoOneOne;
+  s.magnitude = 2.0;
+  s.pulse_s = 0.5;
+  s.start_time_s = 1.0;
+  const PulseTrain p(s);
+  EXPECT_DOUBLE_EQ(p.DurationS(), 3.5);
+  const double expected[] = {0, 2, 2, 2, 2, 2, 2, -2, -2, -2, -2, 2, 2, -2, -2, 0};  // every 0.25 s from 0.9 s
+  for (int i = 0; i < 16; ++i) EXPECT_DOUBLE_EQ(p(0.9 + 0.25 * i), expected[i]) << i;
+  s.type = PulseTrainType::kDoublet;
+  const PulseTrain doublet(s);
+  EXPECT_DOUBLE_EQ(doublet(1.2), 2.0);
+  EXPECT_DOUBLE_EQ(doublet(1.7), -2.0);
+  EXPECT_DOUBLE_EQ(doublet(2.1), 0.0);
+  s.pulse_s = 0.0;
+  EXPECT_TRUE(ValidatePulseTrain(s).has_value());
+}
+
+// --- The scenario's excitation section --------------------------------------------------------------------------
+
+io::Scenario LoadWith(const std::string& excitation) {
+  return io::LoadScenarioFromText(
+      "name: t\nduration_s: 10\nvehicle: {file: ../vehicles/xcell60.yaml}\ntrajectory: {type: hover, point_ned_m: "
+      "[0, 0, -5]}\ninitial_state: {position_ned_m: [0, 0, -5]}\ncontroller: {file: "
+      "../controllers/mpc_backstepping_paper.yaml}\nexcitation:\n" +
+          excitation,
+      Source("config/identify"), "scenario.yaml");
+}
+
+TEST(ScenarioExcitation, ReadsEachTypeAndRefusesWhatCannotFly) {
+  const io::Scenario ok = LoadWith(
+      "  - {point: actuator.tilt_lat_rad, type: log_chirp, magnitude: 0.01, sweep_s: 5, start_time_s: 1}\n"
+      "  - {point: actuator.tilt_lon_rad, type: multisine, period_s: 5, duration_s: 5}\n"
+      "  - {point: command.roll_rad, type: '3211', pulse_s: 0.2, start_time_s: 2}\n");
+  ASSERT_EQ(ok.excitation.size(), 3u);
+  EXPECT_EQ(ok.excitation[0].point, InjectionPoint::kActuatorTiltLat);
+  // Held at the controller's period by default: a flight computer injects at its loop rate.
+  EXPECT_DOUBLE_EQ(std::get<LogChirpSettings>(ok.excitation[0].signal).hold_period_s, ok.controller.SamplePeriod());
+  const auto refuses = [](const std::string& text, const std::string& named) {
+    try {
+      (void)LoadWith(text);
+      ADD_FAILURE() << "accepted: " << text;
+    } catch (const io::ConfigError& e) {
+      EXPECT_NE(std::string(e.what()).find(named), std::string::npos) << e.what();
+      EXPECT_NE(std::string(e.what()).find("line"), std::string::npos) << e.what();
+    }
+  };
+  refuses("  - {point: actuator.tilt_sideways, type: log_chirp}\n", "excitation[0].point");
+  refuses("  - {point: actuator.tilt_lat_rad, type: chirp}\n", "excitation[0].type");
+  refuses("  - {point: actuator.tilt_lat_rad, sweep_s: 8, start_time_s: 5}\n", "excitation[0].start_time_s");
+  refuses("  - {point: actuator.tilt_lat_rad, magnitude: -1}\n", "excitation[0].magnitude");
+  refuses("  - {point: sensor.imu.gyro_x_radps, sweep_s: 5}\n", "excitation[0].point");
+  refuses("  - {point: actuator.tilt_lat_rad, sweep_s: 5, pulse_s: 1}\n", "excitation[0].pulse_s");
+}
+
+// --- The sensor log's files -------------------------------------------------------------------------------------
+
+TEST(SensorLogCsv, RoundTripsBitForBitAndRefusesBrokenLogsNamingFileLineAndColumn) {
+  const io::Scenario scenario = io::LoadScenario(
+      Source("config/identify/hover_chirps_rtk.yaml"),
+      {{"duration_s=6", "excitation=[{point: actuator.tilt_lat_rad, sweep_s: 2, start_time_s: 1}]"}, ""});
+  const SensorLog log = FlyLogged(scenario);
+  const test::ScratchDir dir("sensor_log");
+  io::WriteSensorLog(dir.path(), log);
+  const SensorLog back = io::ReadSensorLog(dir.path());
+  ASSERT_EQ(back.imu.size(), log.imu.size());
+  ASSERT_EQ(back.gnss.size(), log.gnss.size());
+  ASSERT_EQ(back.actuator_time_s.size(), log.actuator_time_s.size());
+  ASSERT_EQ(back.excitation_points, log.excitation_points);
+  for (std::size_t i = 0; i < log.imu.size(); ++i) {
+    EXPECT_EQ(back.imu[i].time_s, log.imu[i].time_s);
+    EXPECT_EQ(back.imu[i].gyro_radps, log.imu[i].gyro_radps);
+    EXPECT_EQ(back.imu[i].accel_mps2, log.imu[i].accel_mps2);
+  }
+  for (std::size_t i = 0; i < log.actuator_time_s.size(); ++i) {
+    EXPECT_EQ(back.actuator_command[i], log.actuator_command[i]);
+    EXPECT_EQ(back.excitation[0][i], log.excitation[0][i]);
+  }
+  // A copy of the log with one file broken.
+  const auto broken = [&](const std::string& file, const std::function<std::string(std::string)>& edit,
+                          const std::vector<std::string>& named) {
+    const test::ScratchDir copy("sensor_log_broken");
+    for (const auto& entry : fs::directory_iterator(dir.path())) fs::copy(entry.path(), copy.path() / entry.path().filename());
+    std::ifstream in(copy.path() / file);
+    const std::string text((std::istreambuf_iterator<char>(in)), std::istreambuf_iterator<char>());
+    in.close();
+    std::ofstream(copy.path() / file) << edit(text);
+    try {
+      (void)io::ReadSensorLog(copy.path());
+      ADD_FAILURE() << "accepted a broken " << file;
+    } catch (const io::ConfigError& e) {
+      for (const std::string& n : named) EXPECT_NE(std::string(e.what()).find(n), std::string::npos) << e.what();
+    }
+  };
+  const auto replace_first = [](const std::string& from, const std::string& to) {
+    return [from, to](std::string text) {
+      const auto at = text.find(from);
+      if (at != std::string::npos) text.replace(at, from.size(), to);
+      return text;
+    };
+  };
+  broken("imu.csv", replace_first("gyro_y_radps", "gyro_q_radps"), {"imu.csv", "line 1", "gyro_q_radps"});
+  broken("imu.csv", replace_first("\n0.01", "\nnan"), {"imu.csv", "line", "time_s"});
+  broken("actuators.csv", [](std::string text) { return text + "0,1,2,3,4,5,6,7,8\n"; },
+         {"actuators.csv", "does not increase"});
+  broken("actuators.csv", replace_first("excitation.actuator.tilt_lat_rad", "excitation.actuator.tilt_rad"),
+         {"actuators.csv", "excitation.actuator.tilt_rad"});
+  broken("gnss.csv", [](std::string text) { return text.substr(0, text.find('\n', 200)) + "\n1,2\n"; },
+         {"gnss.csv", "expected 7 values"});
+  const test::ScratchDir empty("sensor_log_empty");
+  EXPECT_THROW((void)io::ReadSensorLog(empty.path()), io::ConfigError);
+}
+
+// --- Identification ---------------------------------------------------------------------------------------------
+
+TEST(Identification, RecoversAVehicleThatIsNotTheStartFileFromItsClosedLoopLog) {
+  const VehicleModel truth = UnknownTruth();
+  const IdentificationResult r = Identify({ChirpLog(1)}, XcellStart());
+  ASSERT_EQ(r.parameters.size(), DefaultParameters(truth).size());
+  for (const IdentifiedParameter& p : r.parameters) {
+    EXPECT_TRUE(p.identified) << p.key << ": " << p.note;
+    const double exact = ParameterValue(truth, p.key);
+    EXPECT_NEAR(p.estimate, exact, 0.05 * std::abs(exact)) << p.key;  // within 5 % of the truth
+    EXPECT_GT(std::abs(p.prior - exact), 0.1 * std::abs(exact)) << p.key;  // and the start 10 % or more away
+  }
+  EXPECT_LE(r.average_cost, 100.0);  // Tischler's guideline for a good fit
+  for (const PairFit& f : r.pairs) EXPECT_GE(f.points, 20) << f.pair.output << " from " << f.pair.input;
+  // Started 30 % off in every parameter (alternating sides), the fit lands on the same answer.
+  VehicleModel far = XcellStart();
+  int side = 1;
+  for (const std::string& key : DefaultParameters(far)) {
+    const double exact = ParameterValue(truth, key);
+    SetParameterValue(&far, key, key == "plant.actuator_delay_s" ? 0.0 : exact * (1.0 + 0.3 * side));
+    side = -side;
+  }
+  const IdentificationResult again = Identify({ChirpLog(1)}, far);
+  for (std::size_t i = 0; i < r.parameters.size(); ++i)
+    EXPECT_NEAR(again.parameters[i].estimate, r.parameters[i].estimate, 1e-3 * std::abs(r.parameters[i].estimate))
+        << r.parameters[i].key;
+}
+
+TEST(Identification, EachParameterLiesInsideItsNinetyFivePercentBoundOverSeeds) {
+#if defined(HELITRACK_TEST_SANITIZED)
+  const int seeds = 3;  // the instrumented build checks the code; the claim is the release build's 20
+#else
+  const int seeds = 20;
+#endif
+  const VehicleModel truth = UnknownTruth();
+  std::map<std::string, int> inside;
+  for (int seed = 1; seed <= seeds; ++seed) {
+    const IdentificationResult r = Identify({ChirpLog(seed)}, XcellStart());
+    for (const IdentifiedParameter& p : r.parameters)
+      if (p.identified && std::abs(p.estimate - ParameterValue(truth, p.key)) <= 1.96 * p.sigma) ++inside[p.key];
+  }
+  for (const std::string& key : DefaultParameters(truth))
+    EXPECT_GE(inside[key], static_cast<int>(std::ceil(0.9 * seeds))) << key << ": " << inside[key] << " of " << seeds;
+}
+
+TEST(Identification, HoldsWhatTheLogCannotSeparateAndReportsTheCombination) {
+  // With the tail rotor's arm free too, the yaw inertia, that arm and the rotor torque coefficient enter the yaw
+  // rate only as two ratios (arm / Izz from the tail thrust, C^M / Izz from the main thrust): one of the three is
+  // held at its prior, said so, and the combination the responses determine still comes out right.
+  IdentificationSettings settings;
+  settings.parameters = DefaultParameters(XcellStart());
+  settings.parameters.emplace_back("tail_rotor_hub_m[0]");
+  const IdentificationResult r = Identify({ChirpLog(1)}, XcellStart(), settings);
+  std::vector<std::string> held;
+  for (const IdentifiedParameter& p : r.parameters)
+    if (!p.identified) {
+      held.push_back(p.key);
+      EXPECT_NE(p.note.find("Cramer-Rao"), std::string::npos) << p.note;
+      EXPECT_EQ(p.estimate, p.prior);
+    }
+  ASSERT_EQ(held.size(), 1u);
+  EXPECT_TRUE(held[0] == "inertia_diag_kgm2[2]" || held[0] == "tail_rotor_hub_m[0]" ||
+              held[0] == "rotor_torque_coeff_m_per_sqrt_n")
+      << held[0];
+  const VehicleModel truth = UnknownTruth();
+  const double yaw = -truth.vehicle.tail_rotor_hub_m[0] / truth.vehicle.inertia_diag_kgm2[2];
+  const auto combination = std::find_if(r.combinations.begin(), r.combinations.end(),
+                                        [](const auto& c) { return c.name == "yaw_moment_per_tail_thrust_over_izz"; });
+  ASSERT_NE(combination, r.combinations.end());
+  EXPECT_NEAR(combination->estimate, yaw, 0.02 * yaw);
+  EXPECT_LT(std::abs(combination->estimate - yaw), 3.0 * combination->sigma + 1e-3 * yaw);
+}
+
+TEST(Identification, RefusesALogWithoutExcitation) {
+  const SensorLog log =
+      FlyLogged(io::LoadScenario(Source("config/identify/hover_chirps_rtk.yaml"), {{"duration_s=8", "excitation=[]"}, ""}));
+  try {
+    (void)Identify({log}, XcellStart());
+    ADD_FAILURE() << "identified from a log without excitation";
+  } catch (const IdentificationError& e) {
+    EXPECT_NE(std::string(e.what()).find("no excitation"), std::string::npos) << e.what();
+  }
+}
+
+TEST(Identification, TheControllerDesignedOnTheIdentifiedFileFliesTheTruthAsTheOneDesignedOnTheTruth) {
+  // The paper's scenario on the unknown vehicle (its 15 ms delay included) with the tuned MPC + backstepping, designed
+  // on the identified file, on the truth, and on the start file. (The paper's own MPC has no offset-free action: its
+  // last-10-s error moves by half with the 0.05 % mass error of the estimate; docs/identification.md.)
+  const IdentificationResult r = Identify({ChirpLog(1)}, XcellStart());
+  const VehicleModel truth = UnknownTruth();
+  const auto fly = [&](const HelicopterParameters& design) {
+    io::Scenario s = io::LoadScenario(Source("config/paper_helix.yaml"),
+                                      {{"plant.actuator_delay_s=0.015",
+                                        "controller.file=controllers/mpc_backstepping_tuned.yaml"}, ""});
+    s.vehicle = truth.vehicle;
+    s.design_vehicle = design;
+    const SimulationResult result = io::FlyScenario(s, SimulateOptions{});
+    EXPECT_FALSE(result.failed) << result.failure_reason;
+    return ComputeMetrics(s.vehicle, s.simulation, result);
+  };
+  const RunMetrics on_truth = fly(truth.vehicle), on_identified = fly(r.model.vehicle),
+                   on_start = fly(XcellStart().vehicle);
+  EXPECT_NEAR(on_identified.rms_pos_error_last10s_m, on_truth.rms_pos_error_last10s_m,
+              0.10 * on_truth.rms_pos_error_last10s_m);
+  ASSERT_TRUE(on_truth.max_pos_error_after_gust_m && on_identified.max_pos_error_after_gust_m);
+  EXPECT_NEAR(*on_identified.max_pos_error_after_gust_m, *on_truth.max_pos_error_after_gust_m,
+              0.10 * *on_truth.max_pos_error_after_gust_m);
+  // The start file's design is an order worse: the identification is what closes the gap.
+  EXPECT_GT(on_start.rms_pos_error_last10s_m, 5.0 * on_truth.rms_pos_error_last10s_m);
 }
 
 }  // namespace
