@@ -276,6 +276,8 @@ int RunCli(int argc, char** argv) {
   identify_cmd->add_option("--parameters", identify.parameters,
                            "Keys to identify (default: mass, inertias, hub stiffness, rotor torque coefficient, "
                            "actuator delay, and flapping/servo numbers when on)");
+  identify_cmd->add_option("--validate", identify.validate_dirs,
+                           "Sensor logs of other flights to check the identified model on (Theil's coefficient)");
   identify_cmd->add_option("--out", identify.out_dir, "Results folder (default: results/identify)");
   AddOverrides(identify_cmd, &identify.overrides, "Override a setting of --scenario, KEY=VALUE (repeatable)");
   identify_cmd->add_flag("--quiet", identify.quiet, "Print nothing on success");

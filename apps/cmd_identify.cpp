@@ -77,6 +77,33 @@ int RunIdentify(const IdentifyCliOptions& o) {
   }
   nlohmann::json doc = identify::IdentificationToJson(result);
   doc["logs"] = o.log_dirs;
+  std::vector<identify::ValidationResult> validations;
+  for (const std::string& dir : o.validate_dirs) {
+    try {
+      validations.push_back(identify::Validate(result.model, io::ReadSensorLog(dir)));
+    } catch (const identify::IdentificationError& e) {
+      throw io::ConfigError("identify --validate " + dir + ": " + e.what());
+    }
+    nlohmann::json v = {{"log", dir}, {"windows", validations.back().windows}, {"outputs", nlohmann::json::array()}};
+    for (const identify::ValidationOutput& out : validations.back().outputs)
+      v["outputs"].push_back({{"output", out.output}, {"theil", out.theil}, {"rms_measured", out.rms_measured},
+                              {"samples", out.samples}});
+    // Each output's first checked window, every 4th sample, for the figures.
+    const identify::ValidationResult& vr = validations.back();
+    nlohmann::json series = nlohmann::json::array();
+    for (std::size_t o = 0; o < vr.measured.size(); ++o) {
+      if (vr.measured[o].empty()) continue;
+      nlohmann::json time = nlohmann::json::array(), measured = nlohmann::json::array(), model = nlohmann::json::array();
+      for (std::size_t k = 0; k < vr.time_s[o].size(); k += 4) {
+        time.push_back(vr.time_s[o][k]);
+        measured.push_back(vr.measured[o][k]);
+        model.push_back(vr.model[o][k]);
+      }
+      series.push_back({{"index", o}, {"time_s", time}, {"measured", measured}, {"model", model}});
+    }
+    v["series"] = series;
+    doc["validation"].push_back(v);
+  }
   std::string header = "Identified by helitrack identify from";
   for (const std::string& dir : o.log_dirs) header += " " + dir;
   header += "\nParameters held at the start file's values:";
@@ -103,6 +130,12 @@ int RunIdentify(const IdentifyCliOptions& o) {
     for (const identify::PairFit& f : result.pairs)
       if (f.points >= 5) fmt::print("  {} from {}: J = {:.1f} over {} frequencies\n", f.pair.output, f.pair.input, f.cost, f.points);
     for (const std::string& note : result.notes) fmt::print("  note: {}\n", note);
+    for (std::size_t i = 0; i < validations.size(); ++i) {
+      std::string line;
+      for (const identify::ValidationOutput& out : validations[i].outputs)
+        line += fmt::format(" {} {:.3f}", out.output, out.theil);
+      fmt::print("  validation on {} ({} windows), Theil:{}\n", o.validate_dirs[i], validations[i].windows, line);
+    }
     fmt::print("identify: average J = {:.1f}; {}/vehicle.yaml, {}/plant.yaml, {}/identify.json\n", result.average_cost,
                out.string(), out.string(), out.string());
   }

@@ -113,6 +113,7 @@ struct IdentifyCliOptions {
   std::string scenario_file;
   std::vector<std::string> overrides;
   std::vector<std::string> parameters;  ///< empty: identify::DefaultParameters
+  std::vector<std::string> validate_dirs;  ///< logs the model is checked on in the time domain
   std::string out_dir;
   bool quiet = false;
 };

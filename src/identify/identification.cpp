@@ -812,4 +812,186 @@ nlohmann::json IdentificationToJson(const IdentificationResult& r) {
   return doc;
 }
 
+/// Whether a window exciting `channels` checks `output`: each output on its own inputs' windows (roll rate and
+/// lateral velocity on the lateral tilt and the tail thrust, pitch rate and longitudinal velocity on the
+/// longitudinal tilt, yaw rate on the tail and main thrust, vertical force and velocity on the main thrust).
+static bool OnAxisInput(const Outputs& output, const std::array<bool, 4>& channels) {
+  enum { kMain = 0, kTail = 1, kLon = 2, kLat = 3 };
+  const std::string name = output.name;
+  if (name == "gyro.x_radps" || name == "accel.y_mps2" || name == "gnss.velocity_east_mps")
+    return channels[kLat] || channels[kTail];
+  if (name == "gyro.y_radps" || name == "accel.x_mps2" || name == "gnss.velocity_north_mps") return channels[kLon];
+  if (name == "gyro.z_radps") return channels[kTail] || channels[kMain];
+  return channels[kMain];  // accel.z_mps2, gnss.velocity_down_mps
+}
+
+ValidationResult Validate(const VehicleModel& model, const SensorLog& log, const Vec3& imu_position_body_m) {
+  const GriddedLog g = Grid(log, 0);
+  const std::size_t n = g.command[0].size();
+  // The windows: each maximal run of non-zero excitation on any actuator channel, widened by 1 s before and 4 s
+  // after (runs closer than that merge).
+  std::vector<bool> active(n, false);
+  for (int c = 0; c < 4; ++c)
+    if (g.excited[c])
+      for (std::size_t k = 0; k < n; ++k) active[k] = active[k] || g.excitation[c][k] != 0.0;
+  const auto before = static_cast<std::size_t>(std::lround(1.0 / g.dt_s)),
+             after = static_cast<std::size_t>(std::lround(4.0 / g.dt_s));
+  std::vector<std::pair<std::size_t, std::size_t>> windows;
+  std::vector<std::array<bool, 4>> window_channels;  // the channels excited in each window
+  for (std::size_t k = 0; k < n; ++k) {
+    if (!active[k]) continue;
+    std::size_t end = k;
+    while (end + 1 < n && active[end + 1]) ++end;
+    const std::size_t first = k > before ? k - before : 0, last = std::min(n - 1, end + after);
+    std::array<bool, 4> channels{};
+    for (int c = 0; c < 4; ++c)
+      for (std::size_t j = k; j <= end && g.excited[c]; ++j) channels[c] = channels[c] || g.excitation[c][j] != 0.0;
+    if (!windows.empty() && first <= windows.back().second) {
+      windows.back().second = last;
+      for (int c = 0; c < 4; ++c) window_channels.back()[c] = window_channels.back()[c] || channels[c];
+    } else {
+      windows.emplace_back(first, last);
+      window_channels.push_back(channels);
+    }
+    k = end;
+  }
+  if (windows.empty())
+    throw IdentificationError("validation log: no excitation at an actuator point (actuators.csv has no non-zero "
+                              "excitation.actuator.* column)");
+  const LinearPlant plant = PlantAt(model, g.dt_s, g.mean_euler_rad, g.mean_command, imu_position_body_m);
+  const auto delay_steps = static_cast<std::size_t>(std::lround(model.actuator_delay_s / g.dt_s));
+  const Eigen::Index states = plant.discrete.transition.rows();
+  ValidationResult result;
+  result.windows = static_cast<int>(windows.size());
+  std::vector<double> sum_error(OutputTable().size(), 0.0), sum_measured(OutputTable().size(), 0.0),
+      sum_model(OutputTable().size(), 0.0);
+  std::vector<int> count(OutputTable().size(), 0);
+  result.measured.assign(OutputTable().size(), {});
+  result.model.assign(OutputTable().size(), {});
+  result.time_s.assign(OutputTable().size(), {});
+  // The outputs the log has (no GNSS: no velocities).
+  std::vector<std::size_t> used;
+  for (std::size_t o = 0; o < OutputTable().size(); ++o)
+    if (!g.outputs[o].empty()) used.push_back(o);
+  for (std::size_t w = 0; w < windows.size(); ++w) {
+    const auto [first, last] = windows[w];
+    const std::size_t length = last - first + 1;
+    // The model's outputs over the window from an initial state and an input deviation: the commands' deviations
+    // from the window's start (delayed), plus `shift` on every sample.
+    const auto simulate = [&](const Eigen::VectorXd& x_start, const Vec4& shift, bool commands) {
+      Eigen::VectorXd x = x_start;
+      std::vector<std::vector<double>> y(OutputTable().size(), std::vector<double>(length, 0.0));
+      Vec4 previous_input = Vec4::Zero();
+      for (std::size_t k = 0; k < length; ++k) {
+        const std::size_t at = first + k;
+        Vec4 du = shift;
+        if (commands && at >= first + delay_steps)
+          for (int c = 0; c < 4; ++c) du[c] += g.command[c][at - delay_steps] - g.command[c][first];
+        for (const std::size_t o : used) {
+          const Outputs& out = OutputTable()[o];
+          y[o][k] = out.kind == OutputKind::kSpecificForce
+                        ? (plant.force_state.row(out.index) * x)(0) + plant.force_input.row(out.index) * previous_input
+                        : x(out.index);
+        }
+        x = plant.discrete.transition * x + plant.discrete.input * du;
+        previous_input = du;
+      }
+      return y;
+    };
+    // What the window's start does not tell (Tischler and Remple sec. 12.2: bias and reference shift): the state the
+    // vehicle was in (velocity, attitude, rates), a constant offset on each input (the trim is not the window's
+    // first command), and a bias on each output; fitted by least squares over every output at once, each scaled
+    // by its measured spread, so that the responses to the logged commands are what is compared.
+    const std::vector<std::vector<double>> base = simulate(Eigen::VectorXd::Zero(states), Vec4::Zero(), true);
+    std::vector<std::vector<std::vector<double>>> regressors;
+    for (int i = 3; i < 12; ++i) {
+      Eigen::VectorXd x0 = Eigen::VectorXd::Zero(states);
+      x0(i) = 1.0;
+      regressors.push_back(simulate(x0, Vec4::Zero(), false));
+    }
+    for (int c = 0; c < 4; ++c) regressors.push_back(simulate(Eigen::VectorXd::Zero(states), Vec4::Unit(c), false));
+    const auto shared = static_cast<Eigen::Index>(regressors.size());
+    const auto columns = shared + static_cast<Eigen::Index>(used.size());
+    Eigen::MatrixXd design = Eigen::MatrixXd::Zero(static_cast<Eigen::Index>(length * used.size()), columns);
+    Eigen::VectorXd target(design.rows());
+    std::vector<double> scale(used.size(), 1.0);
+    for (std::size_t u = 0; u < used.size(); ++u) {
+      const std::size_t o = used[u];
+      double mean = 0.0, spread = 0.0;
+      for (std::size_t k = 0; k < length; ++k) mean += g.outputs[o][first + k] / static_cast<double>(length);
+      for (std::size_t k = 0; k < length; ++k)
+        spread += std::pow(g.outputs[o][first + k] - mean, 2) / static_cast<double>(length);
+      scale[u] = 1.0 / std::max(std::sqrt(spread), 1e-12);
+      for (std::size_t k = 0; k < length; ++k) {
+        const auto row = static_cast<Eigen::Index>(u * length + k);
+        target(row) = scale[u] * (g.outputs[o][first + k] - base[o][k]);
+        for (Eigen::Index j = 0; j < shared; ++j) design(row, j) = scale[u] * regressors[j][o][k];
+        design(row, shared + static_cast<Eigen::Index>(u)) = scale[u];
+      }
+    }
+    const Eigen::VectorXd theta = design.colPivHouseholderQr().solve(target);
+    const long gnss_half_width = g.gnss_period_s > 0.0 ? std::lround(g.gnss_period_s / g.dt_s) : 0;
+    for (std::size_t u = 0; u < used.size(); ++u) {
+      const std::size_t o = used[u];
+      std::vector<double> measured(length), modelled(length);
+      const bool on_axis = OnAxisInput(OutputTable()[o], window_channels[w]);
+      for (std::size_t k = 0; k < length; ++k) {
+        double adjusted = base[o][k];
+        for (Eigen::Index j = 0; j < shared; ++j) adjusted += theta(j) * regressors[j][o][k];
+        const double bias = theta(shared + static_cast<Eigen::Index>(u));
+        measured[k] = g.outputs[o][first + k] - bias;
+        modelled[k] = adjusted;
+      }
+      if (OutputTable()[o].kind == OutputKind::kGnssState && gnss_half_width > 0) {
+        // The logged velocity is GNSS solutions interpolated linearly: the model's, smoothed by the same triangle.
+        std::vector<double> smoothed(length, 0.0);
+        for (std::size_t k = 0; k < length; ++k) {
+          double sum = 0.0, weights = 0.0;
+          for (long j = -gnss_half_width; j <= gnss_half_width; ++j) {
+            const long at = static_cast<long>(k) + j;
+            if (at < 0 || at >= static_cast<long>(length)) continue;
+            const double weight = 1.0 - std::abs(static_cast<double>(j)) / static_cast<double>(gnss_half_width + 1);
+            sum += weight * modelled[static_cast<std::size_t>(at)];
+            weights += weight;
+          }
+          smoothed[k] = sum / weights;
+        }
+        modelled = smoothed;
+      }
+      if (!on_axis) continue;  // checked on the windows of the inputs that move it
+      // Both about the measured mean: Theil's coefficient compares the motions, not the trim.
+      double mean = 0.0;
+      for (std::size_t k = 0; k < length; ++k) mean += measured[k] / static_cast<double>(length);
+      for (std::size_t k = 0; k < length; ++k) {
+        measured[k] -= mean;
+        modelled[k] -= mean;
+        sum_error[o] += (measured[k] - modelled[k]) * (measured[k] - modelled[k]);
+        sum_measured[o] += measured[k] * measured[k];
+        sum_model[o] += modelled[k] * modelled[k];
+      }
+      count[o] += static_cast<int>(length);
+      if (result.measured[o].empty()) {  // the first window that checks this output, for the figures
+        result.measured[o] = measured;
+        result.model[o] = modelled;
+        for (std::size_t k = 0; k < length; ++k)
+          result.time_s[o].push_back(static_cast<double>(first + k) * g.dt_s);
+      }
+    }
+  }
+  for (std::size_t o = 0; o < OutputTable().size(); ++o) {
+    // An output the model does not move (the paper's force model has no body x, y force) is not a check.
+    // (below 5 % of the measured rms: what it shows is noise)
+    if (count[o] == 0 || !(sum_model[o] > 0.0025 * sum_measured[o])) continue;
+    ValidationOutput v;
+    v.output = OutputTable()[o].name;
+    v.samples = count[o];
+    const double rms_error = std::sqrt(sum_error[o] / count[o]);
+    v.rms_measured = std::sqrt(sum_measured[o] / count[o]);
+    const double rms_model = std::sqrt(sum_model[o] / count[o]);
+    v.theil = rms_error / std::max(v.rms_measured + rms_model, 1e-300);
+    result.outputs.push_back(v);
+  }
+  return result;
+}
+
 }  // namespace helitrack::identify

@@ -404,5 +404,57 @@ TEST(Identification, TheControllerDesignedOnTheIdentifiedFileFliesTheTruthAsTheO
   EXPECT_GT(on_start.rms_pos_error_last10s_m, 5.0 * on_truth.rms_pos_error_last10s_m);
 }
 
+TEST(Identification, TheIdentifiedModelPredictsAFlightItWasNotFittedTo) {
+  // hover_doublets_rtk.yaml: 3-2-1-1 inputs on each channel, other sensor noise; Theil's coefficient of the linear
+  // model driven by the logged commands (a good model: below 0.25). The longitudinal velocity is the exception the
+  // docs state: the loop holds it within the GNSS velocity noise (rms 0.05 m/s measured, noise sigma 0.042 m/s).
+  const IdentificationResult r = Identify({ChirpLog(1)}, XcellStart());
+  const SensorLog validation = FlyLogged(io::LoadScenario(Source("config/identify/hover_doublets_rtk.yaml")));
+  const ValidationResult v = Validate(r.model, validation);
+  EXPECT_EQ(v.windows, 4);
+  std::map<std::string, double> theil;
+  for (const ValidationOutput& o : v.outputs) theil[o.output] = o.theil;
+  for (const char* output : {"gyro.x_radps", "gyro.y_radps", "gyro.z_radps", "accel.z_mps2",
+                             "gnss.velocity_east_mps", "gnss.velocity_down_mps"}) {
+    ASSERT_TRUE(theil.count(output)) << output;
+    EXPECT_LE(theil[output], 0.25) << output;
+  }
+  // The start file's model does not predict it: the check can fail.
+  const ValidationResult start = Validate(XcellStart(), validation);
+  for (const ValidationOutput& o : start.outputs)
+    if (o.output == "gyro.x_radps") {
+      EXPECT_GT(o.theil, 0.1);
+    }
+}
+
+TEST(IdentifyCli, WritesTheIdentifiedFilesAndRefusesWhatItCannotUse) {
+  const test::ScratchDir dir("identify_cli");
+  const std::string log_dir = (dir.path() / "log").string();
+  fs::create_directories(log_dir);
+  io::WriteSensorLog(log_dir, ChirpLog(1));
+  const std::string out = (dir.path() / "out").string();
+  const test::CommandResult ok = test::RunCommand(test::kCli + " identify " + log_dir + " --vehicle " +
+                                                  Source("config/vehicles/xcell60.yaml") + " --out " + out);
+  ASSERT_EQ(ok.exit_code, 0) << ok.output;
+  const HelicopterParameters identified = io::LoadVehicleFile(out + "/vehicle.yaml");  // every command loads it
+  EXPECT_NEAR(identified.inertia_diag_kgm2[2], UnknownTruth().vehicle.inertia_diag_kgm2[2], 0.01 * 0.378);
+  EXPECT_TRUE(fs::exists(out + "/identify.json") && fs::exists(out + "/plant.yaml"));
+  const auto refused = [&](const std::string& args, const std::string& named) {
+    const test::CommandResult r = test::RunCommand(test::kCli + " identify " + args + " --out " + out + "_bad");
+    EXPECT_EQ(r.exit_code, 2) << args << "\n" << r.output;
+    EXPECT_NE(r.output.find(named), std::string::npos) << r.output;
+    EXPECT_FALSE(fs::exists(out + "_bad")) << args;  // nothing written
+  };
+  const std::string vehicle = " --vehicle " + Source("config/vehicles/xcell60.yaml");
+  refused(log_dir + "_missing" + vehicle, "is not a folder");
+  refused(log_dir + vehicle + " --parameters inertia_xx", "inertia_xx");
+  refused(log_dir, "--vehicle");
+  const std::string quiet_dir = (dir.path() / "quiet").string();
+  fs::create_directories(quiet_dir);
+  io::WriteSensorLog(quiet_dir, FlyLogged(io::LoadScenario(Source("config/identify/hover_chirps_rtk.yaml"),
+                                                           {{"duration_s=8", "excitation=[]"}, ""})));
+  refused(quiet_dir + vehicle, "no excitation");
+}
+
 }  // namespace
 }  // namespace helitrack::identify

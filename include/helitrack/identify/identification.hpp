@@ -132,6 +132,29 @@ class IdentificationError : public std::runtime_error {
 IdentificationResult Identify(const std::vector<SensorLog>& logs, const VehicleModel& start,
                               const IdentificationSettings& settings = {});
 
+/// The time-domain check of a model on a flight it was not fitted to (Tischler and Remple ch. 12, "verification"):
+/// the linear model at the flight's operating point driven by the logged commands over each excitation of the log
+/// (from 1 s before it to 4 s after it ends), from rest; per window a bias and a trend are removed from each measured
+/// output (the reference shift: the trim the window starts from is not known exactly), and Theil's inequality
+/// coefficient TIC = rms(y - y_model) / (rms(y) + rms(y_model)) is taken over all windows (0: a perfect match; up
+/// to 0.25-0.3 a good model, Jategaonkar 2006).
+struct ValidationOutput {
+  std::string output;         ///< gyro.x_radps, ..., gnss.velocity_down_mps
+  double theil = 0.0;
+  double rms_measured = 0.0;  ///< of the detrended measured deviation
+  int samples = 0;
+};
+struct ValidationResult {
+  std::vector<ValidationOutput> outputs;
+  int windows = 0;
+  /// For the figures, each output over the first window that checks it: time, measured and model, [output][sample]
+  /// (OutputTable order; empty for an output not checked).
+  std::vector<std::vector<double>> time_s, measured, model;
+};
+/// Throws IdentificationError for a log without excitation at an actuator point.
+ValidationResult Validate(const VehicleModel& model, const SensorLog& log,
+                          const Vec3& imu_position_body_m = Vec3::Zero());
+
 /// The result as identify.json writes it (docs/identification.md): the parameters with their bounds, the
 /// correlations, the combinations, each response's cost and points (frequency, measured and model magnitude in dB and
 /// phase in degrees, coherence, fitted or not), the notes.
