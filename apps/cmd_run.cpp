@@ -2,8 +2,6 @@
 #include <fmt/core.h>
 
 #include <filesystem>
-#include <functional>
-#include <optional>
 #include <string>
 #include <vector>
 
@@ -36,8 +34,7 @@ struct StreamedFlight {
 
 // The flight with every sample written to `timeseries` as it is logged and none kept: memory stays flat however
 // long the flight (SimulateOptions::keep_samples = false, MetricsAccumulator).
-StreamedFlight FlyStreaming(const io::Scenario& scenario, io::TimeseriesCsvWriter* timeseries,
-                            SensorLogRecorder* recorder) {
+StreamedFlight FlyStreaming(const io::Scenario& scenario, io::TimeseriesCsvWriter* timeseries, SensorLog* log) {
   MetricsAccumulator metrics(scenario.vehicle, scenario.simulation);
   SimulateOptions options;
   options.keep_samples = false;
@@ -46,16 +43,7 @@ StreamedFlight FlyStreaming(const io::Scenario& scenario, io::TimeseriesCsvWrite
     timeseries->Append(sample);
   };
   StreamedFlight flight;
-  std::function<void(ClosedLoop&)> prepare;
-  if (recorder != nullptr) {
-    prepare = [&](ClosedLoop& loop) {
-      std::vector<std::pair<std::string, InjectionSignal>> signals;
-      for (const io::ScenarioExcitation& e : scenario.excitation)
-        signals.emplace_back(std::string(InjectionPointName(e.point)), ExcitationSignal(e.signal));
-      recorder->Attach(loop, std::move(signals));
-    };
-  }
-  flight.result = io::FlyScenario(scenario, options, {}, prepare);
+  flight.result = log != nullptr ? io::FlyScenarioLogged(scenario, options, log) : io::FlyScenario(scenario, options);
   flight.metrics = metrics.Finish(flight.result);
   flight.summary = io::MakeSummary(scenario.resolved, flight.metrics, flight.result);
   return flight;
@@ -64,16 +52,10 @@ StreamedFlight FlyStreaming(const io::Scenario& scenario, io::TimeseriesCsvWrite
 }  // namespace
 
 int RunScenario(const RunCliOptions& o) {
-  io::Scenario scenario = io::LoadScenario(o.scenario_file, {o.overrides, ""});
-  // The sensor log records what the estimator is fed: its factory is wrapped before anything flies.
-  std::optional<SensorLogRecorder> recorder;
-  if (o.sensor_log) {
-    if (!scenario.simulation.sensing.Active())
-      throw io::ConfigError("run --sensor-log: the scenario has no sensors and estimator (perfect feedback records "
-                            "no sensors); set sensors.profile and estimator.type");
-    recorder.emplace();
-    scenario.simulation.sensing.make_estimator = recorder->Wrap(scenario.simulation.sensing.make_estimator);
-  }
+  const io::Scenario scenario = io::LoadScenario(o.scenario_file, {o.overrides, ""});
+  if (o.sensor_log && !scenario.simulation.sensing.Active())  // before anything is written
+    throw io::ConfigError("run --sensor-log: the scenario has no sensors and estimator (perfect feedback records "
+                          "no sensors); set sensors.profile and estimator.type");
   PrintNotes(scenario.notes);
   const std::filesystem::path out =
       o.out_dir.empty() ? std::filesystem::path("results") / scenario.name : std::filesystem::path(o.out_dir);
@@ -86,11 +68,12 @@ int RunScenario(const RunCliOptions& o) {
   io::StagedResultDirectory staged(out, "run", scenario.input_files);
   // Streamed: memory stays flat. The estimator columns when sensing is active.
   io::TimeseriesCsvWriter timeseries(staged.path() / "timeseries.csv", scenario.simulation.sensing.Active());
-  StreamedFlight flight = FlyStreaming(scenario, &timeseries, recorder ? &*recorder : nullptr);
+  SensorLog sensor_log;
+  StreamedFlight flight = FlyStreaming(scenario, &timeseries, o.sensor_log ? &sensor_log : nullptr);
   timeseries.Close();
-  if (recorder) {
+  if (o.sensor_log) {
     std::filesystem::create_directory(staged.path() / "sensor_log");
-    io::WriteSensorLog(staged.path() / "sensor_log", recorder->log());
+    io::WriteSensorLog(staged.path() / "sensor_log", sensor_log);
   }
   flight.summary["reference_feasibility"] = study::FeasibilityToJson(feasibility);
   io::WriteTextFile(staged.path() / "summary.json", flight.summary.dump(2) + "\n");

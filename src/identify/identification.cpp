@@ -326,9 +326,10 @@ void Residuals(const FitContext& c, const std::vector<std::complex<double>>& mod
 struct CiferCost {
   const FitContext* context;
   bool operator()(double const* const* parameters, double* residuals) const {
-    const VehicleModel m = context->ModelAt(parameters[0]);
-    if (ValidateParameters(m.vehicle) || ValidateDynamicsParameters(m.plant.dynamics)) return false;
-    Residuals(*context, context->ModelAtPoints(m), residuals);
+    // The bounds keep every magnitude positive; the linear model is evaluated even where a combination is not a
+    // physical vehicle (the inertias' triangle inequality): the fit may pass through such points, the result is
+    // checked at the end (Identify).
+    Residuals(*context, context->ModelAtPoints(context->ModelAt(parameters[0])), residuals);
     return true;
   }
 };
@@ -371,6 +372,8 @@ FitOutcome Fit(const FitContext& c, int max_iterations) {
   options.parameter_tolerance = 1e-10;
   ceres::Solver::Summary summary;
   ceres::Solve(options, &problem, &summary);
+  if (summary.termination_type == ceres::FAILURE)
+    throw IdentificationError("the fit failed: " + summary.message);
   out.iterations = static_cast<int>(summary.iterations.size());
   out.converged = summary.termination_type == ceres::CONVERGENCE;
   out.cost = summary.final_cost;
@@ -671,6 +674,10 @@ IdentificationResult Identify(const std::vector<SensorLog>& logs, const VehicleM
     free.erase(free.begin() + static_cast<std::ptrdiff_t>(worst));
   }
   if (!free.empty()) result.model = context.ModelAt(outcome.x.data());
+  if (const auto error = ValidateParameters(result.model.vehicle))
+    throw IdentificationError("the identified vehicle is not physical (" + *error +
+                              "): the log does not determine these parameters together; identify fewer (--parameters) "
+                              "or excite the vehicle more");
   result.free_keys = free;
   const auto p = static_cast<Eigen::Index>(free.size());
   result.correlation = Eigen::MatrixXd::Identity(p, p);

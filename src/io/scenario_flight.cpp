@@ -1,6 +1,8 @@
 #include "helitrack/io/scenario_flight.hpp"
 
 #include <string>
+#include <utility>
+#include <vector>
 
 namespace helitrack::io {
 
@@ -30,6 +32,24 @@ SimulationResult FlyScenario(const Scenario& scenario, const SimulateOptions& si
   ScenarioFlight flight(scenario, options);
   if (prepare) prepare(flight.loop());
   return RunClosedLoop(flight.loop(), sinks);
+}
+
+SimulationResult FlyScenarioLogged(const Scenario& scenario, const SimulateOptions& sinks, SensorLog* log) {
+  if (!scenario.simulation.sensing.Active())
+    throw ConfigError("a sensor log needs sensors and an estimator (perfect feedback records no sensors): set "
+                      "sensors.profile and estimator.type");
+  // The recorder sits between the sensors and the estimator: the factory is wrapped before the loop is built.
+  Scenario logged = scenario;
+  SensorLogRecorder recorder;
+  logged.simulation.sensing.make_estimator = recorder.Wrap(scenario.simulation.sensing.make_estimator);
+  SimulationResult result = FlyScenario(logged, sinks, {}, [&](ClosedLoop& loop) {
+    std::vector<std::pair<std::string, InjectionSignal>> signals;
+    for (const ScenarioExcitation& e : scenario.excitation)
+      signals.emplace_back(std::string(InjectionPointName(e.point)), ExcitationSignal(e.signal));
+    recorder.Attach(loop, std::move(signals));
+  });
+  *log = recorder.TakeLog();
+  return result;
 }
 
 }  // namespace helitrack::io

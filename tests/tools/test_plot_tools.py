@@ -336,6 +336,27 @@ class PlotTools(unittest.TestCase):
         self.assertTrue(-360.0 < resp["phase_deg"][k] <= 0.0, resp["phase_deg"][k])
         self.assertAlmostEqual(resp["phase_deg"][k] + 180.0, m["phase_margin_deg"], delta=10.0)
 
+    def test_plot_identify_draws_each_response_and_the_validation_it_was_given(self):
+        flight, check = os.path.join(self.work, "chirps"), os.path.join(self.work, "doublets")
+        for scenario, folder in (("hover_chirps_rtk.yaml", flight), ("hover_doublets_rtk.yaml", check)):
+            r = run([CLI, "run", os.path.join(SOURCE_DIR, "config", "identify", scenario), "--sensor-log", "--quiet",
+                     "--out", folder])
+            self.assertEqual(r.returncode, 0, r.stderr)
+        folder = os.path.join(self.work, "identify")
+        r = run([CLI, "identify", os.path.join(flight, "sensor_log"), "--vehicle",
+                 os.path.join(SOURCE_DIR, "config", "vehicles", "xcell60.yaml"), "--validate",
+                 os.path.join(check, "sensor_log"), "--quiet", "--out", folder])
+        self.assertEqual(r.returncode, 0, r.stderr)
+        r = run([PYTHON, os.path.join(TOOLS, "plot_identify.py"), folder])
+        self.assertEqual(r.returncode, 0, r.stderr)
+        # One column per fitted response (six), one row per checked output of the validation.
+        height, width = plt_image_size(os.path.join(folder, "responses.png"))
+        self.assertGreater(width, 2.5 * height)
+        with open(os.path.join(folder, "identify.json")) as f:
+            checked = len(json.load(f)["validation"][0]["outputs"])
+        height, width = plt_image_size(os.path.join(folder, "validation.png"))
+        self.assertAlmostEqual(height / width, 1.9 * checked / 8.0, delta=0.15)
+
 
 def plt_image_size(path):
     """(height, width) in pixels of a PNG."""

@@ -46,19 +46,13 @@ constexpr double kPi = 3.14159265358979323846;
 std::string Source(const std::string& relative) { return std::string(test::SourceDir()) + "/" + relative; }
 
 // A scenario's flight with its sensor log recorded, as `run --sensor-log` records it.
-SensorLog FlyLogged(io::Scenario scenario) {
-  SensorLogRecorder recorder;
-  scenario.simulation.sensing.make_estimator = recorder.Wrap(scenario.simulation.sensing.make_estimator);
+SensorLog FlyLogged(const io::Scenario& scenario) {
+  SensorLog log;
   SimulateOptions sinks;
   sinks.keep_samples = false;
-  const SimulationResult result = io::FlyScenario(scenario, sinks, {}, [&](ClosedLoop& loop) {
-    std::vector<std::pair<std::string, InjectionSignal>> signals;
-    for (const io::ScenarioExcitation& e : scenario.excitation)
-      signals.emplace_back(std::string(InjectionPointName(e.point)), ExcitationSignal(e.signal));
-    recorder.Attach(loop, std::move(signals));
-  });
+  const SimulationResult result = io::FlyScenarioLogged(scenario, sinks, &log);
   EXPECT_FALSE(result.failed) << result.failure_reason;
-  return recorder.TakeLog();
+  return log;
 }
 
 // The world of the identification examples and its truth as a model.

@@ -7,6 +7,7 @@
 
 #include "helitrack/io/scenario_io.hpp"
 #include "helitrack/sim/closed_loop.hpp"
+#include "helitrack/sim/sensor_log.hpp"
 #include "helitrack/sim/simulation.hpp"
 
 namespace helitrack::io {
@@ -43,5 +44,10 @@ class ScenarioFlight {
 SimulationResult FlyScenario(const Scenario& scenario, const SimulateOptions& sinks,
                              const ScenarioFlightOptions& options = {},
                              const std::function<void(ClosedLoop&)>& prepare = {});
+
+/// FlyScenario with the flight's sensor log recorded into `log` (`run --sensor-log`; docs/identification.md): what
+/// the estimator is fed, and the commands and excitation at each controller sample. Throws ConfigError when the
+/// scenario has no sensors and estimator (perfect feedback records no sensors).
+SimulationResult FlyScenarioLogged(const Scenario& scenario, const SimulateOptions& sinks, SensorLog* log);
 
 }  // namespace helitrack::io
