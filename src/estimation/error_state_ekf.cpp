@@ -1,5 +1,6 @@
 #include "helitrack/estimation/error_state_ekf.hpp"
 
+#include <algorithm>
 #include <cmath>
 
 #include <Eigen/Cholesky>
@@ -57,6 +58,15 @@ HeadingSensitivity MagnetometerHeadingSensitivity(const Vec3& field_ned) {
 
 HeadingSensitivity YawSensitivity(const Mat3& body_to_ned) { return AzimuthOfRotatedVector(body_to_ned.col(0)); }
 
+const char* ToString(GnssFixType f) {
+  switch (f) {
+    case GnssFixType::kThreeD: return "3d";
+    case GnssFixType::kRtkFloat: return "rtk_float";
+    case GnssFixType::kRtkFixed: return "rtk_fixed";
+  }
+  return "unknown";
+}
+
 const char* ToString(EstimatorStatus s) {
   switch (s) {
     case EstimatorStatus::kOk: return "ok";
@@ -86,6 +96,9 @@ std::span<const ScalarField<ErrorStateEkfSettings>> ErrorStateEkfScalarFields() 
       {"gnss_timeout_s", &S::gnss_timeout_s, true},
       {"reset_timeout_s", &S::reset_timeout_s, true},
       {"alignment_duration_s", &S::alignment_duration_s, true},
+      {"gnss_alignment_max_horizontal_accuracy_m", &S::gnss_alignment_max_horizontal_accuracy_m, true},
+      {"gnss_alignment_max_vertical_accuracy_m", &S::gnss_alignment_max_vertical_accuracy_m, true},
+      {"gnss_alignment_max_speed_accuracy_mps", &S::gnss_alignment_max_speed_accuracy_mps, true},
   };
   return fields;
 }
@@ -215,7 +228,7 @@ void ErrorStateEkf::FeedImu(const ImuSample& sample) noexcept {
         settings_.heading == HeadingAiding::kMagnetometer ? !mag_.Empty() : !yaw_.Empty();
     const bool baro_ready = !settings_.fuse_baro || baro_count_ > 0;
     if (sample.time_s - align_start_s_ >= settings_.alignment_duration_s - 0.5 * settings_.imu_period_s &&
-        !gnss_.Empty() && heading_ready && baro_ready) {
+        !gnss_.Empty() && GnssFitForAlignment(gnss_.Back()) && heading_ready && baro_ready) {
       Align(sample);
     }
     return;
@@ -330,8 +343,8 @@ void ErrorStateEkf::Align(const ImuSample& newest) noexcept {
 
   Covariance& p = covariance_;
   p.setZero();
-  p.block<3, 3>(kP, kP) = settings_.gnss_position_sigma_m.array().square().matrix().asDiagonal();
-  p.block<3, 3>(kV, kV) = settings_.gnss_velocity_sigma_mps.array().square().matrix().asDiagonal();
+  p.block<3, 3>(kP, kP) = GnssPositionSigma(gnss_.Back()).array().square().matrix().asDiagonal();
+  p.block<3, 3>(kV, kV) = GnssVelocitySigma(gnss_.Back()).array().square().matrix().asDiagonal();
   p.block<3, 3>(kTheta, kTheta) = moments.covariance.topLeftCorner<3, 3>();
   p.block<3, 3>(kTheta, kBa) = cross.topLeftCorner<3, 3>();
   p.block<3, 3>(kBa, kTheta) = cross.topLeftCorner<3, 3>().transpose();
@@ -516,8 +529,42 @@ void ErrorStateEkf::InjectError(const Vec17& dx) noexcept {
   // Limitations), so some second-order term it would have to be matched with is still missing.
 }
 
+namespace {
+// The receiver's reported 1-sigma per NED axis, never below the assumed one (a figure not reported, zero, is the
+// assumed one).
+Vec3 ReportedPositionSigma(const Vec3& assumed, const GnssSample& g) {
+  return assumed.cwiseMax(Vec3(g.horizontal_accuracy_m, g.horizontal_accuracy_m, g.vertical_accuracy_m));
+}
+Vec3 ReportedVelocitySigma(const Vec3& assumed, const GnssSample& g) {
+  return assumed.cwiseMax(Vec3::Constant(g.speed_accuracy_mps));
+}
+}  // namespace
+
+Vec3 ErrorStateEkf::GnssPositionSigma(const GnssSample& gnss) const noexcept {
+  return settings_.gnss_use_reported_accuracy ? ReportedPositionSigma(settings_.gnss_position_sigma_m, gnss)
+                                              : settings_.gnss_position_sigma_m;
+}
+
+Vec3 ErrorStateEkf::GnssVelocitySigma(const GnssSample& gnss) const noexcept {
+  return settings_.gnss_use_reported_accuracy ? ReportedVelocitySigma(settings_.gnss_velocity_sigma_mps, gnss)
+                                              : settings_.gnss_velocity_sigma_mps;
+}
+
+bool ErrorStateEkf::GnssFitForAlignment(const GnssSample& gnss) const noexcept {
+  // EKF2's checks of fix type, horizontal, vertical and speed accuracy (gps_check_fail_flags), on what the receiver
+  // reports whether or not the filter weights by it.
+  const Vec3 p = ReportedPositionSigma(settings_.gnss_position_sigma_m, gnss);
+  const double v = ReportedVelocitySigma(settings_.gnss_velocity_sigma_mps, gnss).maxCoeff();
+  return static_cast<int>(gnss.fix_type) >= static_cast<int>(settings_.gnss_alignment_min_fix) &&
+         p.head<2>().maxCoeff() <= settings_.gnss_alignment_max_horizontal_accuracy_m &&
+         p.z() <= settings_.gnss_alignment_max_vertical_accuracy_m &&
+         v <= settings_.gnss_alignment_max_speed_accuracy_mps;
+}
+
 void ErrorStateEkf::FuseGnss(const GnssSample& gnss) noexcept {
   const NavigationState& x = filter_state_;
+  const Vec3 position_sigma = GnssPositionSigma(gnss);
+  const Vec3 velocity_sigma = GnssVelocitySigma(gnss);
   const Mat3 r = x.attitude.toRotationMatrix();
   const Vec3 lever = -settings_.imu_position_body_m;  // IMU -> antenna (at the centre of mass), body axes
   const Vec3 omega = BodyRateAt(imu_.Front(), x);
@@ -530,7 +577,7 @@ void ErrorStateEkf::FuseGnss(const GnssSample& gnss) noexcept {
     const Vec3 innovation = gnss.position_ned_m - (x.position_ned_m + r_lever);
     const Mat17x3 p_ht = p.middleCols<3>(kP) + p.middleCols<3>(kTheta) * h_theta.transpose();
     Mat3 s = p_ht.middleRows<3>(kP) + h_theta * p_ht.middleRows<3>(kTheta);
-    s.diagonal() += settings_.gnss_position_sigma_m.array().square().matrix();
+    s.diagonal() += position_sigma.array().square().matrix();
     last_position_innovation_ = innovation;
     if (GatedUpdate<3>(p_ht, s, innovation, &last_position_nis_)) {
       ++counters_.gnss_position_fused;
@@ -542,7 +589,7 @@ void ErrorStateEkf::FuseGnss(const GnssSample& gnss) noexcept {
         filter_state_.position_ned_m = gnss.position_ned_m - r_lever;
         covariance_.middleRows<3>(kP).setZero();
         covariance_.middleCols<3>(kP).setZero();
-        covariance_.block<3, 3>(kP, kP) = settings_.gnss_position_sigma_m.array().square().matrix().asDiagonal();
+        covariance_.block<3, 3>(kP, kP) = position_sigma.array().square().matrix().asDiagonal();
         last_gnss_position_fused_s_ = filter_time_s_;
         ++counters_.resets;
       }
@@ -559,7 +606,7 @@ void ErrorStateEkf::FuseGnss(const GnssSample& gnss) noexcept {
     const Mat17x3 p_ht = pc.middleCols<3>(kV) + pc.middleCols<3>(kTheta) * h_theta.transpose() +
                          pc.middleCols<3>(kBg) * h_bg.transpose();
     Mat3 s = p_ht.middleRows<3>(kV) + h_theta * p_ht.middleRows<3>(kTheta) + h_bg * p_ht.middleRows<3>(kBg);
-    s.diagonal() += settings_.gnss_velocity_sigma_mps.array().square().matrix();
+    s.diagonal() += velocity_sigma.array().square().matrix();
     last_velocity_innovation_ = innovation;
     if (GatedUpdate<3>(p_ht, s, innovation, &last_velocity_nis_)) {
       ++counters_.gnss_velocity_fused;
@@ -570,7 +617,7 @@ void ErrorStateEkf::FuseGnss(const GnssSample& gnss) noexcept {
         filter_state_.velocity_ned_mps = gnss.velocity_ned_mps - v_lever;
         covariance_.middleRows<3>(kV).setZero();
         covariance_.middleCols<3>(kV).setZero();
-        covariance_.block<3, 3>(kV, kV) = settings_.gnss_velocity_sigma_mps.array().square().matrix().asDiagonal();
+        covariance_.block<3, 3>(kV, kV) = velocity_sigma.array().square().matrix().asDiagonal();
         last_gnss_velocity_fused_s_ = filter_time_s_;
         ++counters_.resets;
       }

@@ -67,6 +67,12 @@ SensorSettings RtkSensorProfile() {
   // is below 1 mm); velocity 0.05 m/s (50 %).
   s.gnss.position_sigma_m = Vec3(0.01 / kCepPerSigma, 0.01 / kCepPerSigma, 0.01 / kR50PerSigma);
   s.gnss.velocity_sigma_mps = Vec3::Constant(0.05 / kCepPerSigma);
+  s.gnss.fix_type = GnssFixType::kRtkFixed;
+  // A lost RTK fix falls back to the standalone solution, PVT 1.5 m CEP horizontal; vertical not specified: 1.5 x
+  // horizontal (as for the NEO-M9N below).
+  const double standalone = 1.5 / kCepPerSigma;
+  s.gnss.fix_loss_fix_type = GnssFixType::kThreeD;
+  s.gnss.fix_loss_position_sigma_m = Vec3(standalone, standalone, 1.5 * standalone);
   return s;
 }
 
@@ -76,6 +82,9 @@ SensorSettings StandardSensorProfile() {
   const double horizontal = 2.0 / kCepPerSigma;
   s.gnss.position_sigma_m = Vec3(horizontal, horizontal, 1.5 * horizontal);
   s.gnss.velocity_sigma_mps = Vec3::Constant(0.05 / kCepPerSigma);
+  s.gnss.fix_type = GnssFixType::kThreeD;  // a 3-D fix is its best: a fix loss keeps its figures
+  s.gnss.fix_loss_fix_type = GnssFixType::kThreeD;
+  s.gnss.fix_loss_position_sigma_m = s.gnss.position_sigma_m;
   return s;
 }
 

@@ -38,6 +38,7 @@ std::span<const ScalarField<GnssSensorSettings>> GnssScalarFields() {
   static const ScalarField<S> fields[] = {
       {"rate_hz", &S::rate_hz, true},
       {"latency_s", &S::latency_s, false},
+      {"fix_loss_duration_s", &S::fix_loss_duration_s, false},
       {"outage_duration_s", &S::outage_duration_s, false},
   };
   return fields;
@@ -73,6 +74,10 @@ std::optional<std::string> ValidateSensorSettings(const SensorSettings& s, doubl
     return "sensors.gnss.position_sigma_m must be non-negative";
   if (!s.gnss.velocity_sigma_mps.allFinite() || (s.gnss.velocity_sigma_mps.array() < 0.0).any())
     return "sensors.gnss.velocity_sigma_mps must be non-negative";
+  if (!s.gnss.fix_loss_position_sigma_m.allFinite() || (s.gnss.fix_loss_position_sigma_m.array() < 0.0).any())
+    return "sensors.gnss.fix_loss_position_sigma_m must be non-negative";
+  // 0 is white (the reader refuses a given value that is not positive: "absent" is the only way to say white).
+  if (auto error = CheckScalar("sensors.gnss.correlation_time_s", s.gnss.correlation_time_s, false)) return error;
   if (!s.heading.field_ned_t.allFinite() || !(s.heading.field_ned_t.head<2>().norm() > 0.0))
     return "sensors.heading.field_ned_t must be finite with a horizontal component";
   if (!s.heading.hard_iron_body_t.allFinite()) return "sensors.heading.hard_iron_body_t must be finite";
@@ -178,17 +183,43 @@ void GnssSensor::Reset(std::uint64_t seed) {
   rng_.seed(seed);
   normal_.reset();
   head_ = size_ = 0;
+  unit_error_.setZero();
+  position_error_m_.setZero();
+  previous_time_s_ = 0.0;
+  has_error_ = false;
 }
 
 void GnssSensor::Sample(double time_s, const Vec3& position_ned_m, const Vec3& ground_velocity_ned_mps) noexcept {
   const double n0 = normal_(rng_), n1 = normal_(rng_), n2 = normal_(rng_);
   const double n3 = normal_(rng_), n4 = normal_(rng_), n5 = normal_(rng_);
-  // Noise is drawn even during an outage so that the streams after it do not depend on its length.
+  // The unit position error z: z = w on the first solution (the stationary distribution) and when white; else the
+  // exact discretisation of the first-order Gauss-Markov process dz = -z / T dt + sqrt(2 / T) dW over the time since
+  // the last solution, so that E[z_k z_k+m] = exp(-m dt / T) and Var z = 1 at every step.
+  const Vec3 w(n0, n1, n2);
+  if (!has_error_ || !(settings_.correlation_time_s > 0.0)) {
+    unit_error_ = w;
+  } else {
+    const double phi = std::exp(-(time_s - previous_time_s_) / settings_.correlation_time_s);
+    unit_error_ = phi * unit_error_ + std::sqrt(1.0 - phi * phi) * w;
+  }
+  has_error_ = true;
+  previous_time_s_ = time_s;
+  const bool fix_lost =
+      time_s >= settings_.fix_loss_start_s && time_s < settings_.fix_loss_start_s + settings_.fix_loss_duration_s;
+  const Vec3& position_sigma = fix_lost ? settings_.fix_loss_position_sigma_m : settings_.position_sigma_m;
+  position_error_m_ = position_sigma.cwiseProduct(unit_error_);
+  // Noise is drawn, and the error evolves, even during an outage so that the streams after it do not depend on its
+  // length.
   if (time_s >= settings_.outage_start_s && time_s < settings_.outage_start_s + settings_.outage_duration_s) return;
   GnssSample g;
   g.time_s = time_s;
-  g.position_ned_m = position_ned_m + settings_.position_sigma_m.cwiseProduct(Vec3(n0, n1, n2));
+  g.position_ned_m = position_ned_m + position_error_m_;
   g.velocity_ned_mps = ground_velocity_ned_mps + settings_.velocity_sigma_mps.cwiseProduct(Vec3(n3, n4, n5));
+  // What the receiver reports is the sigma it flies; the larger horizontal axis as hAcc (one figure for both).
+  g.fix_type = fix_lost ? settings_.fix_loss_fix_type : settings_.fix_type;
+  g.horizontal_accuracy_m = std::max(position_sigma.x(), position_sigma.y());
+  g.vertical_accuracy_m = position_sigma.z();
+  g.speed_accuracy_mps = settings_.velocity_sigma_mps.maxCoeff();
   if (size_ == queue_.size()) {  // cannot happen on the receiver's grid; keep the newest
     head_ = (head_ + 1) % queue_.size();
     --size_;

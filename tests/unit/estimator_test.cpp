@@ -411,6 +411,195 @@ TEST(ErrorStateEkf, RecoversFromATenSecondGnssOutageWithBoundedCovarianceGrowth)
   EXPECT_LT(sigma_after, 2.0 * sigma_before);
 }
 
+// The world and the filter apart: the receiver's noise three times the datasheet's (white, or with a correlation
+// time), the filter assuming the datasheet. Told the receiver's reported accuracy (hAcc, vAcc, sAcc) it weights each
+// solution by it; not told, it weights by the datasheet.
+struct ReceiverOutcome {
+  double position_nis_sum = 0.0, velocity_nis_sum = 0.0;
+  long nis_count = 0;
+  long fused = 0, rejected = 0, resets = 0;
+  [[nodiscard]] double RejectedFraction() const { return static_cast<double>(rejected) / (fused + rejected); }
+};
+
+constexpr double kNisFromS = 5.0;
+
+ReceiverOutcome FlyNoisyReceiver(double noise_scale, bool use_reported_accuracy, double correlation_time_s, int runs) {
+  const SensorSettings datasheet = RtkSensors();
+  ReceiverOutcome out;
+  for (int run = 0; run < runs; ++run) {
+    RunOptions o;
+    o.seed = 3000 + run;
+    o.duration_s = 20.0;
+    o.sensors = datasheet;
+    o.sensors.gnss.position_sigma_m *= noise_scale;
+    o.sensors.gnss.velocity_sigma_mps *= noise_scale;
+    o.sensors.gnss.correlation_time_s = correlation_time_s;
+    o.tune_filter = [&](ErrorStateEkfSettings* f) {
+      f->gnss_position_sigma_m = datasheet.gnss.position_sigma_m;
+      f->gnss_velocity_sigma_mps = datasheet.gnss.velocity_sigma_mps;
+      f->gnss_use_reported_accuracy = use_reported_accuracy;
+    };
+    EstimatorCounters counters;
+    o.observe = [&](ErrorStateEkf& ekf, double) {
+      double pn = 0.0, vn = 0.0;
+      // From 5 s on: the alignment gives the vehicle at rest the GNSS velocity's variance, which the solutions
+      // take a few seconds to shrink to the true error's (conservative, so early velocity NIS run low).
+      if (ekf.TakeGnssNis(&pn, &vn) && ekf.filter_time_s() >= kNisFromS) {
+        out.position_nis_sum += pn;
+        out.velocity_nis_sum += vn;
+        ++out.nis_count;
+      }
+      counters = ekf.counters();
+    };
+    FlyFilter(o);
+    out.fused += counters.gnss_position_fused;
+    out.rejected += counters.gnss_position_rejected;
+    out.resets += counters.resets;
+  }
+  return out;
+}
+
+// The NIS of every GNSS solution from 5 s on, summed over M updates of 16 runs, is chi2(3 M) when the filter's S
+// holds the receiver's true noise. Position: inside the 95 % interval when the filter weights by the reported
+// accuracy, far above it when it assumes the datasheet (the innovations are three times what it expects). Velocity:
+// the matched filter's (receiver at its datasheet) runs 4 % low (2.88 per 3 dof; see docs/sensing.md), so the told
+// filter's is held to the matched one's, within 3.29 sigma of the difference of two means of 3 M dof. Weighted, it
+// rejects fewer than 2 % of the solutions and never resets, also with a 1 s correlation time (each solution's NIS is
+// still chi2(3); the correlation makes the filter average fewer independent errors than it counts).
+TEST(ErrorStateEkf, GnssNisIsChiSquareWhenWeightedByTheReceiversReportedAccuracy) {
+  constexpr int kRuns = 16;
+  const ReceiverOutcome told = FlyNoisyReceiver(3.0, true, 0.0, kRuns);
+  const double m = static_cast<double>(told.nis_count);
+  ASSERT_GT(m, 16.0 * 140.0);
+  EXPECT_GT(told.position_nis_sum, ChiSquareQuantile(0.025, 3.0 * m));
+  EXPECT_LT(told.position_nis_sum, ChiSquareQuantile(0.975, 3.0 * m));
+  const ReceiverOutcome matched = FlyNoisyReceiver(1.0, true, 0.0, kRuns);
+  const double told_velocity = told.velocity_nis_sum / m;
+  const double matched_velocity = matched.velocity_nis_sum / static_cast<double>(matched.nis_count);
+  EXPECT_NEAR(told_velocity / matched_velocity, 1.0, 3.29 * std::sqrt(2.0 * 2.0 / (3.0 * m)));
+  EXPECT_LT(told.RejectedFraction(), 0.02);
+  EXPECT_EQ(told.resets, 0);
+  RecordProperty("told_mean_position_nis", std::to_string(told.position_nis_sum / m));
+  RecordProperty("told_mean_velocity_nis", std::to_string(told_velocity));
+  RecordProperty("matched_mean_position_nis",
+                 std::to_string(matched.position_nis_sum / static_cast<double>(matched.nis_count)));
+  RecordProperty("matched_mean_velocity_nis", std::to_string(matched_velocity));
+  RecordProperty("told_rejected_fraction", std::to_string(told.RejectedFraction()));
+
+  const ReceiverOutcome not_told = FlyNoisyReceiver(3.0, false, 0.0, kRuns);
+  const double mn = static_cast<double>(not_told.nis_count);
+  EXPECT_GT(not_told.position_nis_sum, ChiSquareQuantile(0.975, 3.0 * mn));
+  EXPECT_GT(not_told.velocity_nis_sum / mn, 2.0 * matched_velocity);
+  EXPECT_GT(not_told.RejectedFraction(), 0.02);
+  RecordProperty("not_told_mean_position_nis", std::to_string(not_told.position_nis_sum / mn));
+  RecordProperty("not_told_mean_velocity_nis", std::to_string(not_told.velocity_nis_sum / mn));
+  RecordProperty("not_told_rejected_fraction", std::to_string(not_told.RejectedFraction()));
+
+  const ReceiverOutcome correlated = FlyNoisyReceiver(3.0, true, 1.0, kRuns);
+  EXPECT_LT(correlated.RejectedFraction(), 0.02);
+  EXPECT_EQ(correlated.resets, 0);
+  RecordProperty("correlated_rejected_fraction", std::to_string(correlated.RejectedFraction()));
+  RecordProperty("correlated_mean_position_nis",
+                 std::to_string(correlated.position_nis_sum / static_cast<double>(correlated.nis_count)));
+}
+
+// An RTK fix lost in flight for 5 s (the receiver falls back to its 1.3 m standalone solution, and says so) and
+// recovered: weighted by the reported accuracy the filter fuses the fallback solutions as the metre-class fixes they
+// are, needs no reset, and is back to centimetres after the recovery. Assuming the RTK figures throughout, it rejects
+// them, and resets to one of them after 2 s.
+struct FixLossOutcome {
+  long rejected = 0, resets = 0;
+  double worst_after_recovery_m = 0.0;  ///< output position error from 2 s after the recovery on
+};
+
+FixLossOutcome FlyFixLoss(bool use_reported_accuracy) {
+  RunOptions o;
+  o.seed = 8;
+  o.duration_s = 24.0;
+  o.sensors.gnss.fix_loss_start_s = 10.0;
+  o.sensors.gnss.fix_loss_duration_s = 5.0;
+  o.tune_filter = [&](ErrorStateEkfSettings* f) { f->gnss_use_reported_accuracy = use_reported_accuracy; };
+  const test::AnalyticFlight flight;
+  FixLossOutcome out;
+  o.observe = [&](ErrorStateEkf& ekf, double t) {
+    EstimatorOutput e;
+    ekf.Output(&e);
+    if (t > 17.0)
+      out.worst_after_recovery_m =
+          std::max(out.worst_after_recovery_m, (e.measurement.position_ned_m - flight.At(t).position_ned_m).norm());
+    out.rejected = ekf.counters().gnss_position_rejected;
+    out.resets = ekf.counters().resets;
+  };
+  FlyFilter(o, flight);
+  return out;
+}
+
+TEST(ErrorStateEkf, ARtkFixLostAndRecoveredIsWeightedByTheReportedAccuracy) {
+  const FixLossOutcome weighted = FlyFixLoss(true);
+  EXPECT_EQ(weighted.resets, 0);
+  EXPECT_LE(weighted.rejected, 2);  // of 240 (a chance rejection or two at the 1e-4 gate)
+  EXPECT_LT(weighted.worst_after_recovery_m, 0.03);
+  const FixLossOutcome assumed = FlyFixLoss(false);
+  EXPECT_GE(assumed.resets, 1);
+  EXPECT_GT(assumed.rejected, 10);
+}
+
+// EKF2's pre-flight checks in their simplest form: the filter aligns only on a solution whose fix type and reported
+// accuracies pass. A vehicle at rest whose receiver reports a poor fix until t = 1 s: the filter keeps aligning
+// until the first good solution arrives (valid at 1 s, delivered 0.11 s later) and then starts centimetres from the
+// truth; without the check it aligns on the poor fix, a metre off.
+struct AlignmentOutcome {
+  double aligned_at_s = 1e9;
+  double error_at_alignment_m = 0.0;
+};
+
+AlignmentOutcome AlignThroughAPoorFix(const Vec3& poor_sigma_m, const std::function<void(ErrorStateEkfSettings*)>& tune) {
+  test::AnalyticFlight at_rest;
+  at_rest.position_amplitude_m.setZero();
+  at_rest.euler_amplitude_rad.setZero();
+  RunOptions o;
+  o.seed = 5;
+  o.duration_s = 3.0;
+  o.sensors.gnss.fix_loss_start_s = -10.0;
+  o.sensors.gnss.fix_loss_duration_s = 11.0;  // lost until t = 1 s
+  o.sensors.gnss.fix_loss_position_sigma_m = poor_sigma_m;
+  o.tune_filter = tune;
+  AlignmentOutcome out;
+  o.observe = [&](ErrorStateEkf& ekf, double t) {
+    if (t >= out.aligned_at_s) return;
+    EstimatorOutput e;
+    ekf.Output(&e);
+    out.aligned_at_s = t;
+    out.error_at_alignment_m = (e.measurement.position_ned_m - at_rest.At(t).position_ned_m).norm();
+  };
+  FlyFilter(o, at_rest);
+  return out;
+}
+
+TEST(ErrorStateEkf, RefusesToAlignOnAPoorFixAndAlignsOnTheFirstGoodOne) {
+  const Vec3 standalone = RtkSensors().gnss.fix_loss_position_sigma_m;  // a 3-D fix, 1.3 m: within EKF2's 3 m
+  const auto require_rtk = [](ErrorStateEkfSettings* f) { f->gnss_alignment_min_fix = GnssFixType::kRtkFixed; };
+  const auto no_check = [](ErrorStateEkfSettings* f) {
+    f->gnss_alignment_max_horizontal_accuracy_m = f->gnss_alignment_max_vertical_accuracy_m = 1e3;
+  };
+  const double first_good_arrival = 1.0 + RtkSensors().gnss.latency_s;
+  // The fix type: an RTK fix required, a 3-D one reported.
+  const AlignmentOutcome by_fix = AlignThroughAPoorFix(standalone, require_rtk);
+  EXPECT_GE(by_fix.aligned_at_s, first_good_arrival - 1e-9);
+  EXPECT_LT(by_fix.aligned_at_s, first_good_arrival + 0.02);
+  EXPECT_LT(by_fix.error_at_alignment_m, 0.05);
+  const AlignmentOutcome any_fix = AlignThroughAPoorFix(standalone, nullptr);
+  EXPECT_LT(any_fix.aligned_at_s, 0.5);
+  EXPECT_GT(any_fix.error_at_alignment_m, 0.3);
+  // The accuracy: hAcc 5 m, above EKF2's 3 m.
+  const AlignmentOutcome by_accuracy = AlignThroughAPoorFix(Vec3(5.0, 5.0, 4.0), nullptr);
+  EXPECT_GE(by_accuracy.aligned_at_s, first_good_arrival - 1e-9);
+  EXPECT_LT(by_accuracy.error_at_alignment_m, 0.05);
+  const AlignmentOutcome unchecked = AlignThroughAPoorFix(Vec3(5.0, 5.0, 4.0), no_check);
+  EXPECT_LT(unchecked.aligned_at_s, 0.5);
+  EXPECT_GT(unchecked.error_at_alignment_m, 0.3);
+}
+
 TEST(ErrorStateEkf, InvalidSettingsNameTheField) {
   ErrorStateEkfSettings s;
   EXPECT_FALSE(ValidateErrorStateEkfSettings(s).has_value());

@@ -50,12 +50,44 @@ TEST(SensingScenario, BadInputNamesTheKey) {
   EXPECT_NE(on_perfect.find("rtk|standard"), std::string::npos) << on_perfect;
   EXPECT_EQ(LoadError("estimator.fusion_horizon_s=0.2", test::kPaperScenario),
             "unknown setting 'estimator.fusion_horizon_s' (from --set estimator.fusion_horizon_s)");
+  // What the filter assumes: a negative or non-finite noise figure, a correlation time that is not positive, a
+  // pre-flight limit that is not positive, an unknown fix type; each named with its place.
+  EXPECT_EQ(LoadError("estimator.gyro_noise_density_radps_rthz=-1"),
+            "estimator.gyro_noise_density_radps_rthz must be non-negative, got -1 (from --set "
+            "estimator.gyro_noise_density_radps_rthz)");
+  EXPECT_EQ(LoadError("estimator.gnss_position_sigma_m=[0.01, -0.01, 0.02]"),
+            "estimator.gnss_position_sigma_m must be non-negative, got -0.01 (from --set estimator.gnss_position_sigma_m)");
+  EXPECT_EQ(LoadError("estimator.magnetometer_sigma_t=.nan"),
+            "estimator.magnetometer_sigma_t must be a finite number, got '.nan' (from --set estimator.magnetometer_sigma_t)");
+  EXPECT_EQ(LoadError("estimator.gnss_alignment_max_horizontal_accuracy_m=0"),
+            "estimator.gnss_alignment_max_horizontal_accuracy_m must be positive, got 0 (from --set "
+            "estimator.gnss_alignment_max_horizontal_accuracy_m)");
+  EXPECT_EQ(LoadError("estimator.gnss_alignment_min_fix=dgps"),
+            "estimator.gnss_alignment_min_fix must be one of 3d|rtk_float|rtk_fixed, got 'dgps' (from --set "
+            "estimator.gnss_alignment_min_fix)");
+  EXPECT_EQ(LoadError("sensors.gnss.correlation_time_s=0"),
+            "sensors.gnss.correlation_time_s must be positive (leave it out for white noise), got 0 (from --set "
+            "sensors.gnss.correlation_time_s)");
+  EXPECT_NE(LoadError("sensors.gnss.correlation_time_s=-2").find("sensors.gnss.correlation_time_s must be positive"),
+            std::string::npos);
+  EXPECT_NE(LoadError("sensors.gnss.fix_loss_position_sigma_m=[1, 1, -1]")
+                .find("sensors.gnss.fix_loss_position_sigma_m must be non-negative"),
+            std::string::npos);
+  EXPECT_EQ(LoadError("sensors.gnss.correlation_time_s=1.5"), "");
   // Exit code 2 from the CLI, the key on stderr, nothing written.
   const std::string out = ::testing::TempDir() + "/sensing_bad_rate";
   const test::CommandResult r = test::RunCommand(std::string(HELITRACK_CLI) + " run " + kRtkScenario + " --out " + out +
                                                  " --set sensors.gnss.rate_hz=30");
   EXPECT_EQ(r.exit_code, 2) << r.output;
   EXPECT_NE(r.output.find("sensors.gnss.rate_hz"), std::string::npos) << r.output;
+  const test::CommandResult assumed = test::RunCommand(std::string(HELITRACK_CLI) + " run " + kRtkScenario +
+                                                       " --out " + out + " --set estimator.baro_sigma_m=-0.1");
+  EXPECT_EQ(assumed.exit_code, 2) << assumed.output;
+  EXPECT_NE(assumed.output.find("estimator.baro_sigma_m must be non-negative"), std::string::npos) << assumed.output;
+  const test::CommandResult correlation = test::RunCommand(std::string(HELITRACK_CLI) + " run " + kRtkScenario +
+                                                           " --out " + out + " --set sensors.gnss.correlation_time_s=0");
+  EXPECT_EQ(correlation.exit_code, 2) << correlation.output;
+  EXPECT_NE(correlation.output.find("sensors.gnss.correlation_time_s"), std::string::npos) << correlation.output;
 }
 
 // The whole 40 s flights of the RTK scenarios, gust included, with both controllers on the same sensor seed
@@ -165,6 +197,25 @@ TEST(SensingScenario, ASensorsOverrideChangesTheWorldAndAnEstimatorOverrideTheAs
   const auto [fast_world, fast_filter] = filter_of({"sensors.imu.rate_hz=500"});
   EXPECT_DOUBLE_EQ(fast_filter.imu_period_s, 1.0 / 500.0);
   (void)fast_world;
+  // The receiver's error model and the Earth field are the world's; the field the filter refers its heading to, and
+  // whether it weights by the receiver's report, are its own.
+  const auto [receiver_world, receiver_filter] =
+      filter_of({"sensors.gnss.correlation_time_s=1", "sensors.gnss.fix_type=rtk_float",
+                 "sensors.heading.field_ned_t=[2.0e-5, 1.0e-6, 4.0e-5]"});
+  EXPECT_EQ(receiver_world.gnss.correlation_time_s, 1.0);
+  EXPECT_EQ(receiver_world.gnss.fix_type, GnssFixType::kRtkFloat);
+  EXPECT_EQ(datasheet_world.gnss.correlation_time_s, 0.0);  // the profile's receiver is white
+  EXPECT_EQ(datasheet_world.gnss.fix_type, GnssFixType::kRtkFixed);
+  EXPECT_EQ(receiver_world.heading.field_ned_t, Vec3(2.0e-5, 1.0e-6, 4.0e-5));
+  EXPECT_EQ(receiver_filter.magnetic_field_ned_t, datasheet_filter.magnetic_field_ned_t);
+  EXPECT_TRUE(receiver_filter.gnss_use_reported_accuracy);
+  const auto [field_world, field_filter] =
+      filter_of({"estimator.magnetic_field_ned_t=[2.0e-5, 1.0e-6, 4.0e-5]", "estimator.gnss_use_reported_accuracy=false",
+                 "estimator.gnss_alignment_min_fix=rtk_fixed"});
+  EXPECT_EQ(field_filter.magnetic_field_ned_t, Vec3(2.0e-5, 1.0e-6, 4.0e-5));
+  EXPECT_EQ(field_world.heading.field_ned_t, datasheet_world.heading.field_ned_t);
+  EXPECT_FALSE(field_filter.gnss_use_reported_accuracy);
+  EXPECT_EQ(field_filter.gnss_alignment_min_fix, GnssFixType::kRtkFixed);
 }
 
 }  // namespace

@@ -3,8 +3,11 @@
 // saturation and quantisation, determinism, and bad settings.
 #include <gtest/gtest.h>
 
+#include <algorithm>
 #include <array>
 #include <cmath>
+#include <cstdint>
+#include <string>
 #include <vector>
 
 #include "helitrack/math/chi_square.hpp"
@@ -214,6 +217,110 @@ TEST(GnssSensor, NoiseVarianceMatchesTheProfileAndOutagesDropSolutions) {
   EXPECT_EQ(north.size(), 3000u - 50u);
   ExpectVarianceConsistent(north, s.position_sigma_m.x(), "gnss north");
   ExpectVarianceConsistent(down_velocity, s.velocity_sigma_mps.z(), "gnss down velocity");
+}
+
+// The position errors of a receiver at rest at the origin, delivered without latency, one row per solution.
+std::vector<Vec3> GnssPositionErrors(const GnssSensorSettings& settings, std::uint64_t seed, int count) {
+  GnssSensorSettings s = settings;
+  s.latency_s = 0.0;
+  GnssSensor gnss(s);
+  gnss.Reset(seed);
+  std::vector<Vec3> errors;
+  errors.reserve(static_cast<std::size_t>(count));
+  for (int k = 0; k < count; ++k) {
+    const double t = k / s.rate_hz;
+    gnss.Sample(t, Vec3::Zero(), Vec3::Zero());
+    GnssSample g;
+    while (gnss.PopArrived(t, &g)) errors.push_back(g.position_ned_m);
+  }
+  return errors;
+}
+
+// The sample autocorrelation at lag m of the unit error z = e / sigma, pooled over the three axes (known zero mean):
+// r_m = sum z_k z_k+m / sum z_k^2.
+double PooledAutocorrelation(const std::vector<Vec3>& e, const Vec3& sigma, int lag) {
+  double num = 0.0, den = 0.0;
+  for (std::size_t k = 0; k + lag < e.size(); ++k) {
+    const Vec3 z0 = e[k].cwiseQuotient(sigma), z1 = e[k + lag].cwiseQuotient(sigma);
+    num += z0.dot(z1);
+    den += z0.squaredNorm();
+  }
+  return num / den;
+}
+
+// A first-order Gauss-Markov error of correlation time T sampled every dt is AR(1) with phi = exp(-dt / T): its
+// autocorrelation at lag tau = m dt is exp(-tau / T) and its variance sigma^2. Sampling bounds (N solutions, three
+// independent axes pooled): Bartlett's formula for AR(1), Var r_m = [(1 + phi^2)(1 - phi^2m) / (1 - phi^2) -
+// 2 m phi^2m] / N, and Var s^2 = 2 sigma^4 (1 + phi^2) / (1 - phi^2) / N, each divided by 3, at 3.29 sigma (99.9 %).
+// Without a correlation time (the profile's default) the error is white: r_1 within 3.29 / sqrt(3 N) of 0.
+TEST(GnssSensor, GaussMarkovErrorHasExponentialAutocorrelationAndTheProfileSigma) {
+  constexpr int kSolutions = 100000;
+  constexpr double kBound = 3.29;  // two-sided 99.9 %
+  GnssSensorSettings s = RtkSensorProfile().gnss;
+  s.correlation_time_s = 1.0;
+  const std::vector<Vec3> e = GnssPositionErrors(s, 21, kSolutions);
+  ASSERT_EQ(e.size(), static_cast<std::size_t>(kSolutions));
+  const double n = 3.0 * kSolutions;
+  const double dt = 1.0 / s.rate_hz;
+  const double phi = std::exp(-dt / s.correlation_time_s);
+  for (const int lag : {1, 5, 10, 20}) {
+    const double tau = lag * dt;
+    const double p2m = std::pow(phi, 2.0 * lag);
+    const double sd = std::sqrt(((1.0 + phi * phi) * (1.0 - p2m) / (1.0 - phi * phi) - 2.0 * lag * p2m) / n);
+    const double r = PooledAutocorrelation(e, s.position_sigma_m, lag);
+    EXPECT_NEAR(r, std::exp(-tau / s.correlation_time_s), kBound * sd) << "lag " << tau << " s";
+    RecordProperty("autocorrelation_lag_" + std::to_string(lag), std::to_string(r));
+  }
+  double unit_variance = 0.0;
+  for (const Vec3& x : e) unit_variance += x.cwiseQuotient(s.position_sigma_m).squaredNorm() / n;
+  EXPECT_NEAR(unit_variance, 1.0, kBound * std::sqrt(2.0 * (1.0 + phi * phi) / (1.0 - phi * phi) / n));
+
+  const GnssSensorSettings white = RtkSensorProfile().gnss;
+  ASSERT_EQ(white.correlation_time_s, 0.0);
+  const std::vector<Vec3> w = GnssPositionErrors(white, 21, kSolutions);
+  EXPECT_NEAR(PooledAutocorrelation(w, white.position_sigma_m, 1), 0.0, kBound / std::sqrt(n));
+  // Deterministic for a seed: the same stream again, another seed another.
+  EXPECT_EQ(GnssPositionErrors(s, 21, 50), std::vector<Vec3>(e.begin(), e.begin() + 50));
+  EXPECT_NE(GnssPositionErrors(s, 22, 50), std::vector<Vec3>(e.begin(), e.begin() + 50));
+}
+
+// The receiver reports the fix and the 1-sigma it flies (UBX-NAV-PVT fixType / carrSoln, hAcc, vAcc, sAcc); in a fix
+// loss window it reports the fallback fix with its accuracy, and its error has that sigma (chi-square, 99.9 %); after
+// the window it recovers the nominal fix.
+TEST(GnssSensor, ReportsItsFixAndAccuracyAndLosesAndRecoversTheFix) {
+  GnssSensorSettings s = RtkSensorProfile().gnss;
+  s.latency_s = 0.0;
+  s.fix_loss_start_s = 10.0;
+  s.fix_loss_duration_s = 50.0;
+  GnssSensor gnss(s);
+  gnss.Reset(4);
+  std::vector<double> lost_north, lost_down;
+  int fixed = 0, lost = 0;
+  for (int k = 0; k < 1000; ++k) {
+    const double t = k / s.rate_hz;
+    gnss.Sample(t, Vec3::Zero(), Vec3::Zero());
+    GnssSample g;
+    while (gnss.PopArrived(t, &g)) {
+      const bool in_loss = g.time_s >= 10.0 - 1e-9 && g.time_s < 60.0 - 1e-9;
+      const Vec3& sigma = in_loss ? s.fix_loss_position_sigma_m : s.position_sigma_m;
+      EXPECT_EQ(g.fix_type, in_loss ? GnssFixType::kThreeD : GnssFixType::kRtkFixed) << g.time_s;
+      EXPECT_EQ(g.horizontal_accuracy_m, std::max(sigma.x(), sigma.y())) << g.time_s;
+      EXPECT_EQ(g.vertical_accuracy_m, sigma.z()) << g.time_s;
+      EXPECT_EQ(g.speed_accuracy_mps, s.velocity_sigma_mps.maxCoeff()) << g.time_s;
+      if (in_loss) {
+        ++lost;
+        lost_north.push_back(g.position_ned_m.x());
+        lost_down.push_back(g.position_ned_m.z());
+      } else {
+        ++fixed;
+      }
+    }
+  }
+  EXPECT_EQ(lost, 500);
+  EXPECT_EQ(fixed, 500);
+  EXPECT_GT(s.fix_loss_position_sigma_m.x(), 100.0 * s.position_sigma_m.x());  // the RTK profile's fallback
+  ExpectVarianceConsistent(lost_north, s.fix_loss_position_sigma_m.x(), "gnss north after a fix loss");
+  ExpectVarianceConsistent(lost_down, s.fix_loss_position_sigma_m.z(), "gnss down after a fix loss");
 }
 
 TEST(HeadingSensor, MagnetometerReadsTheEarthFieldInBodyAxesPlusHardIron) {

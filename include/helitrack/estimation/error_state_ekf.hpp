@@ -68,6 +68,17 @@ struct ErrorStateEkfSettings {
   // Aiding
   Vec3 gnss_position_sigma_m = Vec3(0.0085, 0.0085, 0.0148);
   Vec3 gnss_velocity_sigma_mps = Vec3(0.05, 0.05, 0.05);
+  /// Weight each GNSS solution by the 1-sigma its receiver reports (GnssSample: UBX-NAV-PVT hAcc, vAcc, sAcc), never
+  /// below the figures above, as EKF2 does (its position noise is max(hAcc, EKF2_GPS_P_NOISE)). false: the figures
+  /// above alone, whatever the receiver reports.
+  bool gnss_use_reported_accuracy = true;
+  /// Pre-flight checks (EKF2's, in their simplest form: on the solution aligned on, not held over a time): the
+  /// filter aligns only on a fix at least this good whose reported accuracies (the figures above where it reports
+  /// none) are within the limits below; until then it keeps aligning.
+  GnssFixType gnss_alignment_min_fix = GnssFixType::kThreeD;
+  double gnss_alignment_max_horizontal_accuracy_m = 3.0;  ///< EKF2_REQ_EPH's default [m]
+  double gnss_alignment_max_vertical_accuracy_m = 5.0;    ///< EKF2_REQ_EPV's default [m]
+  double gnss_alignment_max_speed_accuracy_mps = 0.5;     ///< EKF2_REQ_SACC's default [m/s]
   HeadingAiding heading = HeadingAiding::kMagnetometer;
   /// Earth field the magnetometer heading is referred to, NED [T] (only its horizontal direction and strength).
   Vec3 magnetic_field_ned_t = Vec3(2.5e-5, 0.0, 4.33e-5);
@@ -201,6 +212,12 @@ class ErrorStateEkf final : public StateEstimator {
                            const ImuSample& s1) noexcept;
   void FuseDue() noexcept;
   void FuseGnss(const GnssSample& gnss) noexcept;
+  /// The 1-sigma a solution is weighted by: the receiver's report, never below the assumed figures (or those alone
+  /// without gnss_use_reported_accuracy).
+  [[nodiscard]] Vec3 GnssPositionSigma(const GnssSample& gnss) const noexcept;
+  [[nodiscard]] Vec3 GnssVelocitySigma(const GnssSample& gnss) const noexcept;
+  /// The pre-flight checks on the solution the alignment would take.
+  [[nodiscard]] bool GnssFitForAlignment(const GnssSample& gnss) const noexcept;
   void FuseMagnetometer(const MagnetometerSample& mag) noexcept;
   void FuseYaw(double yaw_innovation_rad, double sigma_rad) noexcept;
   void FuseHeading(double innovation_rad, const HeadingSensitivity& sensitivity, double sigma_rad) noexcept;

@@ -23,11 +23,24 @@ struct ImuSample {
   std::array<bool, 3> accel_clipped{};
 };
 
+/// The kind of fix a receiver reports, from worst to best (u-blox UBX-NAV-PVT: fixType 3 is a 3-D fix, carrSoln 1 a
+/// float and 2 a fixed carrier-phase, RTK, solution).
+enum class GnssFixType { kThreeD = 0, kRtkFloat = 1, kRtkFixed = 2 };
+
+const char* ToString(GnssFixType f);
+
 /// One GNSS solution. time_s is its time of validity (when the antenna was where it says), not its arrival.
 struct GnssSample {
   double time_s = 0.0;
   Vec3 position_ned_m = Vec3::Zero();
   Vec3 velocity_ned_mps = Vec3::Zero();  ///< ground velocity
+  GnssFixType fix_type = GnssFixType::kThreeD;
+  /// The receiver's own 1-sigma accuracy estimates of this solution, as UBX-NAV-PVT reports them: hAcc (per
+  /// horizontal axis), vAcc (down) and sAcc (per velocity axis). Zero: not reported (the estimator then assumes its
+  /// own figures) [m], [m], [m/s].
+  double horizontal_accuracy_m = 0.0;
+  double vertical_accuracy_m = 0.0;
+  double speed_accuracy_mps = 0.0;
 };
 
 /// A magnetometer sample: the magnetic field in body axes [T] at time_s.

@@ -37,8 +37,22 @@ struct ImuSensorSettings {
 struct GnssSensorSettings {
   double rate_hz = 10.0;
   double latency_s = 0.1;  ///< delivered this long after its time of validity [s]
-  Vec3 position_sigma_m = Vec3::Zero();     ///< white, per NED axis [m]
+  /// Position error 1-sigma per NED axis, in the nominal fix [m]: white, or a first-order Gauss-Markov process
+  /// of this steady-state sigma (correlation_time_s).
+  Vec3 position_sigma_m = Vec3::Zero();
   Vec3 velocity_sigma_mps = Vec3::Zero();   ///< white, per NED axis [m/s]
+  /// Correlation time T of the position error, e_k+1 = exp(-dt / T) e_k + sqrt(1 - exp(-2 dt / T)) sigma w_k (a
+  /// multipath-like error; its autocorrelation at lag tau is exp(-|tau| / T)). 0: white, the limit T -> 0 (the
+  /// reader accepts only a positive value; the key absent is white) [s].
+  double correlation_time_s = 0.0;
+  GnssFixType fix_type = GnssFixType::kThreeD;  ///< the nominal fix, as reported
+  /// Fix loss and recovery: in [start, start + duration) the receiver reports fix_loss_fix_type and its position
+  /// error has the sigma fix_loss_position_sigma_m (the same unit process scaled: the solution jumps when the fix
+  /// is lost and back when it recovers) [s], [m].
+  double fix_loss_start_s = std::numeric_limits<double>::infinity();
+  double fix_loss_duration_s = 0.0;
+  GnssFixType fix_loss_fix_type = GnssFixType::kThreeD;
+  Vec3 fix_loss_position_sigma_m = Vec3::Zero();
   double outage_start_s = std::numeric_limits<double>::infinity();  ///< no solutions in [start, start + duration)
   double outage_duration_s = 0.0;
 };
@@ -120,8 +134,9 @@ class ImuSensor {
   Vec3 accel_bias_ = Vec3::Zero();
 };
 
-/// GNSS receiver: position and ground velocity with white noise, sampled on its own grid and delivered
-/// `latency_s` later, stamped with the time of validity. Solutions wait in a ring sized at construction.
+/// GNSS receiver: position (white or Gauss-Markov error) and ground velocity (white error), sampled on its own grid
+/// and delivered `latency_s` later, stamped with the time of validity, with the fix type and the 1-sigma accuracies
+/// it reports (UBX-NAV-PVT hAcc, vAcc, sAcc: the sigma it flies). Solutions wait in a ring sized at construction.
 class GnssSensor {
  public:
   explicit GnssSensor(const GnssSensorSettings& settings);
@@ -130,11 +145,17 @@ class GnssSensor {
   void Sample(double time_s, const Vec3& position_ned_m, const Vec3& ground_velocity_ned_mps) noexcept;
   /// The oldest solution that has arrived by time_s, if any.
   bool PopArrived(double time_s, GnssSample* out) noexcept;
+  /// The position error of the last solution taken (during an outage too), NED [m].
+  [[nodiscard]] Vec3 position_error_m() const { return position_error_m_; }
 
  private:
   GnssSensorSettings settings_;
   std::mt19937_64 rng_;
   std::normal_distribution<double> normal_{0.0, 1.0};
+  Vec3 unit_error_ = Vec3::Zero();  ///< the unit-variance Gauss-Markov state the position error scales
+  Vec3 position_error_m_ = Vec3::Zero();
+  double previous_time_s_ = 0.0;
+  bool has_error_ = false;
   std::vector<GnssSample> queue_;  ///< ring, capacity fixed at construction
   std::size_t head_ = 0, size_ = 0;
 };

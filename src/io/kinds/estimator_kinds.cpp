@@ -25,6 +25,9 @@ void ReadEkf(ConfigReader& r, const EstimatorReadContext& context, ErrorStateEkf
   r.ReadFields(ErrorStateEkfScalarFields(), f);
   r.Read("gnss_position_sigma_m", &f->gnss_position_sigma_m);
   r.Read("gnss_velocity_sigma_mps", &f->gnss_velocity_sigma_mps);
+  r.Read("gnss_use_reported_accuracy", &f->gnss_use_reported_accuracy);
+  r.ReadEnum("gnss_alignment_min_fix", &f->gnss_alignment_min_fix, GnssFixTypeNames());
+  r.Read("magnetic_field_ned_t", &f->magnetic_field_ned_t);
   r.Read("fuse_baro", &f->fuse_baro);
   r.Read("compensate_gnss_delay", &f->compensate_gnss_delay);
   r.Read("gate_probability", &f->gate_probability);

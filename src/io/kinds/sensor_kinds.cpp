@@ -17,13 +17,30 @@ void ReadImu(ConfigReader r, ImuSensorSettings* imu) {
   r.Finish();
 }
 
+// A window's start as the file writes it: -1 (or any negative) for none.
+void ReadWindowStart(ConfigReader& r, const std::string& key, double* start_s) {
+  double start = std::isfinite(*start_s) ? *start_s : -1.0;
+  r.Read(key, &start);
+  *start_s = start >= 0.0 ? start : std::numeric_limits<double>::infinity();
+}
+
 void ReadGnss(ConfigReader r, GnssSensorSettings* g) {
+  const auto& fix_types = GnssFixTypeNames();
   r.ReadFields(GnssScalarFields(), g);
   r.Read("position_sigma_m", &g->position_sigma_m);
   r.Read("velocity_sigma_mps", &g->velocity_sigma_mps);
-  double outage_start = std::isfinite(g->outage_start_s) ? g->outage_start_s : -1.0;  // -1: none
-  r.Read("outage_start_s", &outage_start);
-  g->outage_start_s = outage_start >= 0.0 ? outage_start : std::numeric_limits<double>::infinity();
+  // White unless a correlation time is given; one that is given must be positive (0 would be white by another name).
+  if (r.Has("correlation_time_s")) {
+    r.Read("correlation_time_s", &g->correlation_time_s);
+    if (!(g->correlation_time_s > 0.0))
+      throw ConfigError(FieldError(r.Path("correlation_time_s"), "positive (leave it out for white noise)",
+                                   g->correlation_time_s));
+  }
+  r.ReadEnum("fix_type", &g->fix_type, fix_types);
+  ReadWindowStart(r, "fix_loss_start_s", &g->fix_loss_start_s);
+  r.ReadEnum("fix_loss_fix_type", &g->fix_loss_fix_type, fix_types);
+  r.Read("fix_loss_position_sigma_m", &g->fix_loss_position_sigma_m);
+  ReadWindowStart(r, "outage_start_s", &g->outage_start_s);
   r.Finish();
 }
 
@@ -45,6 +62,14 @@ void ReadBaro(ConfigReader r, BaroSensorSettings* b) {
 }
 
 }  // namespace
+
+const std::vector<std::pair<std::string, GnssFixType>>& GnssFixTypeNames() {
+  static const std::vector<std::pair<std::string, GnssFixType>> names = {
+      {ToString(GnssFixType::kThreeD), GnssFixType::kThreeD},
+      {ToString(GnssFixType::kRtkFloat), GnssFixType::kRtkFloat},
+      {ToString(GnssFixType::kRtkFixed), GnssFixType::kRtkFixed}};
+  return names;
+}
 
 const NameTable<SensorProfile>& SensorProfiles() {
   static const NameTable<SensorProfile> table("sensors profile", "profile", "perfect",

@@ -4,6 +4,8 @@
 // set of datasheet numbers for the one sensor suite the simulator flies (sim/sensors.hpp): every profile has the
 // same settings, so its row is a name and its numbers rather than a kind with a reader and a factory of its own.
 #include <string>
+#include <utility>
+#include <vector>
 
 #include "helitrack/io/kind_table.hpp"
 #include "helitrack/sim/sensors.hpp"
@@ -30,6 +32,10 @@ struct SensorsConfig {
   /// The profile's row (SensorProfiles()).
   const SensorProfile& Profile() const;
 };
+
+/// The names of the GNSS fix types as the files write them (`sensors.gnss.fix_type`, `estimator.gnss_alignment_min_fix`):
+/// 3d, rtk_float, rtk_fixed.
+const std::vector<std::pair<std::string, GnssFixType>>& GnssFixTypeNames();
 
 /// Reads `sensors: {profile, seed, imu: {...}, gnss: {...}, heading: {...}, baro: {...}}`: the profile's numbers,
 /// then any key given beside it, checked (ValidateSensorSettings) against the plant step when that is positive (a
