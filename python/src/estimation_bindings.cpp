@@ -35,6 +35,11 @@ void BindEstimatorSamples(py::module_& m) {
   imu.def_readwrite("gyro_clipped", &ImuSample::gyro_clipped, "axes at full scale, 3 bools")
       .def_readwrite("accel_clipped", &ImuSample::accel_clipped, "axes at full scale, 3 bools");
 
+  py::enum_<GnssFixType>(m, "GnssFixType", "The fix a receiver reports, worst to best (UBX-NAV-PVT).")
+      .value("three_d", GnssFixType::kThreeD, "a 3-D fix")
+      .value("rtk_float", GnssFixType::kRtkFloat, "a float carrier-phase (RTK) solution")
+      .value("rtk_fixed", GnssFixType::kRtkFixed, "a fixed carrier-phase (RTK) solution");
+
   py::class_<GnssSample> gnss(m, "GnssSample", "One GNSS solution, stamped with its time of validity.");
   gnss.def(py::init([](double t, py::handle p, py::handle v) {
              return GnssSample{t, ToVec<3>(p, "position_ned_m"), ToVec<3>(v, "velocity_ned_mps")};
@@ -43,6 +48,12 @@ void BindEstimatorSamples(py::module_& m) {
       .def_readwrite("time_s", &GnssSample::time_s, "time of validity [s]");
   DefVector(gnss, "position_ned_m", &GnssSample::position_ned_m, "shape (3,) [m]");
   DefVector(gnss, "velocity_ned_mps", &GnssSample::velocity_ned_mps, "ground velocity, shape (3,) [m/s]");
+  gnss.def_readwrite("fix_type", &GnssSample::fix_type, "GnssFixType")
+      .def_readwrite("horizontal_accuracy_m", &GnssSample::horizontal_accuracy_m,
+                     "reported 1-sigma per horizontal axis (hAcc), 0: not reported [m]")
+      .def_readwrite("vertical_accuracy_m", &GnssSample::vertical_accuracy_m, "reported 1-sigma down (vAcc) [m]")
+      .def_readwrite("speed_accuracy_mps", &GnssSample::speed_accuracy_mps,
+                     "reported 1-sigma per velocity axis (sAcc) [m/s]");
 
   py::class_<MagnetometerSample> mag(m, "MagnetometerSample", "One magnetometer sample (body axes).");
   mag.def(py::init([](double t, py::handle b) { return MagnetometerSample{t, ToVec<3>(b, "field_body_t")}; }),
@@ -121,7 +132,17 @@ void BindEstimators(py::module_& m) {
       .def_readwrite("gnss_timeout_s", &ErrorStateEkfSettings::gnss_timeout_s, "[s]")
       .def_readwrite("reset_timeout_s", &ErrorStateEkfSettings::reset_timeout_s, "[s]")
       .def_readwrite("alignment_duration_s", &ErrorStateEkfSettings::alignment_duration_s,
-                     "at rest, before the first solution [s]");
+                     "at rest, before the first solution [s]")
+      .def_readwrite("gnss_use_reported_accuracy", &ErrorStateEkfSettings::gnss_use_reported_accuracy,
+                     "weight each solution by the receiver's reported accuracy, never below the sigmas")
+      .def_readwrite("gnss_alignment_min_fix", &ErrorStateEkfSettings::gnss_alignment_min_fix,
+                     "the worst fix the filter aligns on (GnssFixType)")
+      .def_readwrite("gnss_alignment_max_horizontal_accuracy_m",
+                     &ErrorStateEkfSettings::gnss_alignment_max_horizontal_accuracy_m, "pre-flight check [m]")
+      .def_readwrite("gnss_alignment_max_vertical_accuracy_m",
+                     &ErrorStateEkfSettings::gnss_alignment_max_vertical_accuracy_m, "pre-flight check [m]")
+      .def_readwrite("gnss_alignment_max_speed_accuracy_mps",
+                     &ErrorStateEkfSettings::gnss_alignment_max_speed_accuracy_mps, "pre-flight check [m/s]");
   DefVector(settings, "imu_position_body_m", &ErrorStateEkfSettings::imu_position_body_m,
             "IMU position from the centre of mass, body axes, shape (3,) [m]");
   DefVector(settings, "gnss_position_sigma_m", &ErrorStateEkfSettings::gnss_position_sigma_m, "NED, shape (3,) [m]");

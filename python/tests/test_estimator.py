@@ -92,3 +92,20 @@ def test_a_scenarios_filter_knows_its_sensors():
     assert ekf.output().status == helitrack.EstimatorStatus.aligning
     # The paper's scenario flies the perfect estimator: no filter settings.
     assert helitrack.load_scenario(str(CONFIG_DIR / "paper_helix.yaml")).estimator_settings() is None
+
+
+def test_the_filter_aligns_only_on_a_fix_that_passes_its_preflight_checks():
+    settings = helitrack.ErrorStateEkfSettings()
+    settings.gnss_alignment_min_fix = helitrack.GnssFixType.rtk_fixed
+    ekf = helitrack.ErrorStateEkf(settings)
+    position = np.array([0.0, 0.0, -2.0])
+    # GnssSample's fix defaults to a 3-D one: below the RTK fix required, so the filter keeps aligning.
+    assert helitrack.GnssSample().fix_type == helitrack.GnssFixType.three_d
+    assert feed_at_rest(ekf, position, 4.0).status == helitrack.EstimatorStatus.aligning
+    sample = helitrack.GnssSample(4.05, position, np.zeros(3))
+    sample.fix_type = helitrack.GnssFixType.rtk_fixed
+    sample.horizontal_accuracy_m = 0.01
+    ekf.feed_gnss(sample)
+    for k in range(1, 20):
+        ekf.feed_imu(helitrack.ImuSample(4.0 + 0.005 * k, np.zeros(3), np.array([0.0, 0.0, -G])))
+    assert ekf.output().status == helitrack.EstimatorStatus.ok
