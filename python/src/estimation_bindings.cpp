@@ -121,6 +121,8 @@ void BindEstimators(py::module_& m) {
       .def_readwrite("accel_bias_initial_sigma_mps2", &ErrorStateEkfSettings::accel_bias_initial_sigma_mps2)
       .def_readwrite("heading", &ErrorStateEkfSettings::heading, "HeadingAiding")
       .def_readwrite("magnetometer_sigma_t", &ErrorStateEkfSettings::magnetometer_sigma_t, "[T]")
+      .def_readwrite("hard_iron_sigma_t", &ErrorStateEkfSettings::hard_iron_sigma_t,
+                     "prior 1-sigma of the estimated hard iron per body axis, 0: none estimated [T]")
       .def_readwrite("yaw_sigma_rad", &ErrorStateEkfSettings::yaw_sigma_rad, "[rad]")
       .def_readwrite("fuse_baro", &ErrorStateEkfSettings::fuse_baro)
       .def_readwrite("baro_sigma_m", &ErrorStateEkfSettings::baro_sigma_m, "[m]")

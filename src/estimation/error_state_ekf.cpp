@@ -13,9 +13,8 @@
 namespace helitrack {
 namespace {
 
-using Vec17 = Eigen::Matrix<double, ErrorStateEkf::kErrorStates, 1>;
-using Mat17x3 = Eigen::Matrix<double, ErrorStateEkf::kErrorStates, 3>;
-using Mat17x1 = Eigen::Matrix<double, ErrorStateEkf::kErrorStates, 1>;
+using ErrorVector = Eigen::Matrix<double, ErrorStateEkf::kErrorStates, 1>;
+using ErrorBy3 = Eigen::Matrix<double, ErrorStateEkf::kErrorStates, 3>;
 
 /// Exp of a rotation vector as a unit quaternion.
 Eigen::Quaterniond QuaternionExp(const Vec3& rotation_vector) {
@@ -89,6 +88,7 @@ std::span<const ScalarField<ErrorStateEkfSettings>> ErrorStateEkfScalarFields() 
       {"accel_clip_sigma_mps2", &S::accel_clip_sigma_mps2, false},
       {"gyro_clip_sigma_radps", &S::gyro_clip_sigma_radps, false},
       {"magnetometer_sigma_t", &S::magnetometer_sigma_t, false},
+      {"hard_iron_sigma_t", &S::hard_iron_sigma_t, false},
       {"yaw_sigma_rad", &S::yaw_sigma_rad, false},
       {"baro_sigma_m", &S::baro_sigma_m, false},
       {"baro_drift_random_walk_mrts", &S::baro_drift_random_walk_mrts, false},
@@ -145,6 +145,8 @@ void ErrorStateEkf::Reset() noexcept {
   filter_state_ = NavigationState{};
   output_state_ = NavigationState{};
   covariance_.setZero();
+  hard_iron_cross_.setZero();
+  hard_iron_covariance_.setZero();
   filter_time_s_ = output_time_s_ = 0.0;
   output_rate_body_radps_.setZero();
   has_output_ = false;
@@ -298,14 +300,17 @@ void ErrorStateEkf::Align(const ImuSample& newest) noexcept {
   // a later noise-free sample would show (kHeadingCurvature). The bias tilts the attitude (~1 deg) and, through the
   // magnetic dip, turns the heading (~2 deg); their product is a second-order error of the tilt-bias relation ten
   // times the mean's noise, so the moments are taken to second order (SecondOrderMomentsOf): to first order the
-  // filter would take that relation for exact and the bias's later separation from the tilt for precise.
+  // filter would take that relation for exact and the bias's later separation from the tilt for precise. A hard-iron
+  // offset the filter estimates (hard_iron_sigma_t) is one more unseen input of the heading reading: its
+  // cross-covariance with the attitude error is what lets the yawing flight separate the two.
   const Vec3 f_true = r_read.transpose() * Vec3(0.0, 0.0, -settings_.gravity_mps2);
   const Vec3 heading_true = magnetometer ? (r_read.transpose() * field).eval() : heading_read;
   const double yaw_true = std::atan2(r_read(1, 0), r_read(0, 0));
-  using Vec9 = Eigen::Matrix<double, 9, 1>;
+  using Vec12 = Eigen::Matrix<double, 12, 1>;
   using Vec4 = Eigen::Matrix<double, 4, 1>;
-  const auto errors = [&](const Vec9& x) -> Vec4 {
-    const Mat3 r_est = attitude_read(f_true + x.head<3>() + x.segment<3>(3), heading_true + x.tail<3>());
+  // x = (accelerometer bias, the mean's noise, the heading reading's noise, hard iron).
+  const auto errors = [&](const Vec12& x) -> Vec4 {
+    const Mat3 r_est = attitude_read(f_true + x.head<3>() + x.segment<3>(3), heading_true + x.segment<3>(6) + x.tail<3>());
     const Eigen::AngleAxisd rotation(Eigen::Quaterniond(r_read * r_est.transpose()));
     const Vec3 dtheta = rotation.angle() * rotation.axis();
     double innovation = 0.0;
@@ -323,11 +328,13 @@ void ErrorStateEkf::Align(const ImuSample& newest) noexcept {
   const double accel_mean_sigma = settings_.accel_noise_density_mps2_rthz * std::sqrt(fs / n);
   const double gyro_mean_var = settings_.gyro_noise_density_radps_rthz * settings_.gyro_noise_density_radps_rthz * fs / n;
   const double bias_sigma = settings_.accel_bias_initial_sigma_mps2;
-  Vec9 sigma;
+  const double hard_iron_sigma = magnetometer ? settings_.hard_iron_sigma_t : 0.0;
+  Vec12 sigma;
   sigma << Vec3::Constant(bias_sigma), Vec3::Constant(accel_mean_sigma),
-      magnetometer ? Vec3::Constant(settings_.magnetometer_sigma_t) : Vec3(settings_.yaw_sigma_rad, 0.0, 0.0);
-  Eigen::Matrix<double, 4, 9> cross;
-  const SecondOrderMoments<4> moments = SecondOrderMomentsOf<9, 4>(errors, sigma, &cross);
+      magnetometer ? Vec3::Constant(settings_.magnetometer_sigma_t) : Vec3(settings_.yaw_sigma_rad, 0.0, 0.0),
+      Vec3::Constant(hard_iron_sigma);
+  Eigen::Matrix<double, 4, 12> cross;  // inputs of zero sigma are skipped: without hard iron, the 9 of before
+  const SecondOrderMoments<4> moments = SecondOrderMomentsOf<12, 4>(errors, sigma, &cross);
 
   NavigationState x;
   // The error's mean (second order) taken up by the estimate, so that the error left is zero-mean.
@@ -354,6 +361,10 @@ void ErrorStateEkf::Align(const ImuSample& newest) noexcept {
   p.block<1, 3>(kHeadingCurvature, kBa) = cross.block<1, 3>(3, 0);
   p.block<3, 1>(kBa, kHeadingCurvature) = cross.block<1, 3>(3, 0).transpose();
   p(kHeadingCurvature, kHeadingCurvature) = moments.covariance(3, 3);
+  hard_iron_covariance_ = Mat3::Identity() * hard_iron_sigma * hard_iron_sigma;
+  hard_iron_cross_.setZero();
+  hard_iron_cross_.middleRows<3>(kTheta) = cross.block<3, 3>(0, 9);
+  hard_iron_cross_.row(kHeadingCurvature) = cross.block<1, 3>(3, 9);
   // The mean rate has the white noise's sigma^2 / n and lags the bias's random walk by T / 3 of its variance.
   const double align_time = n * settings_.imu_period_s;
   const double gyro_walk_var =
@@ -450,6 +461,14 @@ void ErrorStateEkf::PropagateCovariance(const Mat3& r, const Vec3& specific_forc
     p(kBg + i, kBg + i) += qbg;
   }
   p(kBaro, kBaro) += settings_.baro_drift_random_walk_mrts * settings_.baro_drift_random_walk_mrts * dt;
+  // The hard iron is constant (F = I on it): its cross-covariance C <- F C, its own B unchanged.
+  if (settings_.hard_iron_sigma_t > 0.0) {
+    CrossCovariance& c = hard_iron_cross_;
+    const CrossCovariance c0 = c;
+    c.middleRows<3>(kP).noalias() += dt * c0.middleRows<3>(kV);
+    c.middleRows<3>(kV).noalias() += f_v_theta * c0.middleRows<3>(kTheta) + f_v_ba * c0.middleRows<3>(kBa);
+    c.middleRows<3>(kTheta).noalias() += f_theta_bg * c0.middleRows<3>(kBg);
+  }
   // Clipped axes: the specific force or rate beyond the range is missing from the step's increment. Its variance,
   // (sigma_clip dt)^2 along body axis i, is R e_i e_i^T R^T (sigma_clip dt)^2 in NED (a velocity or attitude error;
   // the cross-covariances follow at the next steps). Only on the rare clipped step, so the common step stays cheap.
@@ -494,8 +513,8 @@ Vec3 ErrorStateEkf::BodyRateAt(const ImuSample& s, const NavigationState& x) con
 
 template <int M>
 bool ErrorStateEkf::GatedUpdate(const Eigen::Matrix<double, kErrorStates, M>& p_ht,
-                                const Eigen::Matrix<double, M, M>& s, const Eigen::Matrix<double, M, 1>& innovation,
-                                double* nis) noexcept {
+                                const Eigen::Matrix<double, 3, M>& b_ht, const Eigen::Matrix<double, M, M>& s,
+                                const Eigen::Matrix<double, M, 1>& innovation, double* nis) noexcept {
   const Eigen::LLT<Eigen::Matrix<double, M, M>> llt(s);
   if (llt.info() != Eigen::Success) return false;
   const Eigen::Matrix<double, M, 1> whitened = llt.solve(innovation);
@@ -504,18 +523,27 @@ bool ErrorStateEkf::GatedUpdate(const Eigen::Matrix<double, kErrorStates, M>& p_
   if (!(*nis <= gate)) return false;
   // K = P H^T S^-1;  dx = K nu;  P <- P - K S K^T = P - (P H^T) S^-1 (P H^T)^T.
   const Eigen::Matrix<double, M, kErrorStates> s_inv_hp = llt.solve(p_ht.transpose());
-  const Vec17 dx = p_ht * whitened;
+  const ErrorVector dx = p_ht * whitened;
   // The consider state keeps its variance (Schmidt): with its gain row zero, the Joseph form differs from
   // P - K S K^T only there; its correlations with the estimated states update as usual.
   const double curvature_var = covariance_(kHeadingCurvature, kHeadingCurvature);
   covariance_.noalias() -= p_ht * s_inv_hp;
   covariance_ = 0.5 * (covariance_ + covariance_.transpose()).eval();
   covariance_(kHeadingCurvature, kHeadingCurvature) = curvature_var;
-  InjectError(dx);
+  Vec3 hard_iron_dx = Vec3::Zero();
+  if (settings_.hard_iron_sigma_t > 0.0) {
+    // The same update on the hard iron's blocks: C <- C - K S K_m^T, B <- B - K_m S K_m^T, dx_m = K_m nu.
+    const Eigen::Matrix<double, M, 3> s_inv_bp = llt.solve(b_ht.transpose());
+    hard_iron_cross_.noalias() -= p_ht * s_inv_bp;
+    hard_iron_covariance_.noalias() -= b_ht * s_inv_bp;
+    hard_iron_covariance_ = 0.5 * (hard_iron_covariance_ + hard_iron_covariance_.transpose()).eval();
+    hard_iron_dx = b_ht * whitened;
+  }
+  InjectError(dx, hard_iron_dx);
   return true;
 }
 
-void ErrorStateEkf::InjectError(const Vec17& dx) noexcept {
+void ErrorStateEkf::InjectError(const ErrorVector& dx, const Vec3& hard_iron_dx) noexcept {
   NavigationState& x = filter_state_;
   x.position_ned_m += dx.segment<3>(kP);
   x.velocity_ned_mps += dx.segment<3>(kV);
@@ -523,6 +551,7 @@ void ErrorStateEkf::InjectError(const Vec17& dx) noexcept {
   x.accel_bias_mps2 += dx.segment<3>(kBa);
   x.gyro_bias_radps += dx.segment<3>(kBg);
   x.baro_offset_m += dx(kBaro);
+  x.hard_iron_body_t += hard_iron_dx;
   // dx(kHeadingCurvature) is not injected: a consider state has no estimate.
   // The reset Jacobian of the attitude block, G = I + [dtheta / 2]x for this global error (Sola 2017, 7.2), is left
   // out: tried with the second-order pieces above it made the early consistency worse, not better (docs/sensing.md,
@@ -575,11 +604,13 @@ void ErrorStateEkf::FuseGnss(const GnssSample& gnss) noexcept {
     const Vec3 r_lever = r * lever;
     const Mat3 h_theta = -Skew(r_lever);
     const Vec3 innovation = gnss.position_ned_m - (x.position_ned_m + r_lever);
-    const Mat17x3 p_ht = p.middleCols<3>(kP) + p.middleCols<3>(kTheta) * h_theta.transpose();
+    const ErrorBy3 p_ht = p.middleCols<3>(kP) + p.middleCols<3>(kTheta) * h_theta.transpose();
     Mat3 s = p_ht.middleRows<3>(kP) + h_theta * p_ht.middleRows<3>(kTheta);
     s.diagonal() += position_sigma.array().square().matrix();
+    const Mat3 b_ht = hard_iron_cross_.middleRows<3>(kP).transpose() +
+                      hard_iron_cross_.middleRows<3>(kTheta).transpose() * h_theta.transpose();
     last_position_innovation_ = innovation;
-    if (GatedUpdate<3>(p_ht, s, innovation, &last_position_nis_)) {
+    if (GatedUpdate<3>(p_ht, b_ht, s, innovation, &last_position_nis_)) {
       ++counters_.gnss_position_fused;
       last_gnss_position_fused_s_ = filter_time_s_;
     } else {
@@ -589,6 +620,7 @@ void ErrorStateEkf::FuseGnss(const GnssSample& gnss) noexcept {
         filter_state_.position_ned_m = gnss.position_ned_m - r_lever;
         covariance_.middleRows<3>(kP).setZero();
         covariance_.middleCols<3>(kP).setZero();
+        hard_iron_cross_.middleRows<3>(kP).setZero();
         covariance_.block<3, 3>(kP, kP) = position_sigma.array().square().matrix().asDiagonal();
         last_gnss_position_fused_s_ = filter_time_s_;
         ++counters_.resets;
@@ -603,12 +635,15 @@ void ErrorStateEkf::FuseGnss(const GnssSample& gnss) noexcept {
     const Mat3 h_bg = r_now * Skew(lever);
     const Vec3 innovation = gnss.velocity_ned_mps - (filter_state_.velocity_ned_mps + v_lever);
     const Covariance& pc = covariance_;
-    const Mat17x3 p_ht = pc.middleCols<3>(kV) + pc.middleCols<3>(kTheta) * h_theta.transpose() +
+    const ErrorBy3 p_ht = pc.middleCols<3>(kV) + pc.middleCols<3>(kTheta) * h_theta.transpose() +
                          pc.middleCols<3>(kBg) * h_bg.transpose();
     Mat3 s = p_ht.middleRows<3>(kV) + h_theta * p_ht.middleRows<3>(kTheta) + h_bg * p_ht.middleRows<3>(kBg);
     s.diagonal() += velocity_sigma.array().square().matrix();
+    const Mat3 b_ht = hard_iron_cross_.middleRows<3>(kV).transpose() +
+                      hard_iron_cross_.middleRows<3>(kTheta).transpose() * h_theta.transpose() +
+                      hard_iron_cross_.middleRows<3>(kBg).transpose() * h_bg.transpose();
     last_velocity_innovation_ = innovation;
-    if (GatedUpdate<3>(p_ht, s, innovation, &last_velocity_nis_)) {
+    if (GatedUpdate<3>(p_ht, b_ht, s, innovation, &last_velocity_nis_)) {
       ++counters_.gnss_velocity_fused;
       last_gnss_velocity_fused_s_ = filter_time_s_;
     } else {
@@ -617,6 +652,7 @@ void ErrorStateEkf::FuseGnss(const GnssSample& gnss) noexcept {
         filter_state_.velocity_ned_mps = gnss.velocity_ned_mps - v_lever;
         covariance_.middleRows<3>(kV).setZero();
         covariance_.middleCols<3>(kV).setZero();
+        hard_iron_cross_.middleRows<3>(kV).setZero();
         covariance_.block<3, 3>(kV, kV) = velocity_sigma.array().square().matrix().asDiagonal();
         last_gnss_velocity_fused_s_ = filter_time_s_;
         ++counters_.resets;
@@ -631,11 +667,17 @@ void ErrorStateEkf::FuseMagnetometer(const MagnetometerSample& mag) noexcept {
   // (its declination). With R = Exp(-dtheta) R_true, R m_b = m + [m]x dtheta (m the Earth field, NED), so
   //   nu = dtheta_z - m_D (m_N dtheta_x + m_E dtheta_y) / B_h^2:
   // through the vertical field the heading also sees the tilt. sigma = sigma_mag / B_h.
+  // With the hard iron b_m estimated, R (m_b - b_m) = Exp(-dtheta) m + R db_m + noise, so the innovation also has
+  // -g^T R db_m, g = (-m_E, m_N, 0) / B_h^2 the azimuth's gradient at m.
   const Vec3& m = settings_.magnetic_field_ned_t;
-  const Vec3 predicted = filter_state_.attitude * mag.field_body_t;
+  const Mat3 r = filter_state_.attitude.toRotationMatrix();
+  const Vec3 predicted = filter_state_.attitude * (mag.field_body_t - filter_state_.hard_iron_body_t);
   const double declination = std::atan2(m.y(), m.x());
   const double innovation = WrapAngle(declination - std::atan2(predicted.y(), predicted.x()));
-  FuseHeading(innovation, magnetometer_sensitivity_, settings_.magnetometer_sigma_t / m.head<2>().norm());
+  const double horizontal2 = m.x() * m.x() + m.y() * m.y();
+  const Vec3 hard_iron_gradient = -r.transpose() * Vec3(-m.y() / horizontal2, m.x() / horizontal2, 0.0);
+  FuseHeading(innovation, magnetometer_sensitivity_, hard_iron_gradient,
+              settings_.magnetometer_sigma_t / m.head<2>().norm());
 }
 
 void ErrorStateEkf::FuseYaw(double yaw_innovation_rad, double sigma_rad) noexcept {
@@ -644,7 +686,7 @@ void ErrorStateEkf::FuseYaw(double yaw_innovation_rad, double sigma_rad) noexcep
   const Mat3 r = filter_state_.attitude.toRotationMatrix();
   const double c = r(0, 0) * r(0, 0) + r(1, 0) * r(1, 0);
   if (!(c > 1e-6)) return;  // pitch near +-90 deg: yaw undefined
-  FuseHeading(yaw_innovation_rad, YawSensitivity(r), sigma_rad);
+  FuseHeading(yaw_innovation_rad, YawSensitivity(r), Vec3::Zero(), sigma_rad);
 }
 
 void ErrorStateEkf::SetHeadingCurvatureVariance(double variance) noexcept {
@@ -656,24 +698,31 @@ void ErrorStateEkf::SetHeadingCurvatureVariance(double variance) noexcept {
     const double scale = std::sqrt(variance / previous);
     covariance_.col(kHeadingCurvature) *= scale;
     covariance_.row(kHeadingCurvature) *= scale;
+    hard_iron_cross_.row(kHeadingCurvature) *= scale;
   }
   covariance_(kHeadingCurvature, kHeadingCurvature) = variance;
 }
 
 void ErrorStateEkf::FuseHeading(double innovation_rad, const HeadingSensitivity& sensitivity,
-                                double sigma_rad) noexcept {
+                                const Vec3& hard_iron_gradient, double sigma_rad) noexcept {
   // To second order nu = h . dtheta + c + tr(Q P) / 2 + n: H = [h on theta, 1 on c] and the innovation's mean
   // tr(Q P) / 2 removed (the Gaussian second-order filter, Gelb 1974, 6.1; its variance term is c's).
   const Mat3 qp = sensitivity.hessian * covariance_.block<3, 3>(kTheta, kTheta);  // unchanged by the scaling below
   SetHeadingCurvatureVariance(0.5 * (qp * qp).trace());
   const Vec3& h_theta = sensitivity.gradient;
-  const Mat17x1 p_ht = covariance_.middleCols<3>(kTheta) * h_theta + covariance_.col(kHeadingCurvature);
+  // H = [h on theta, 1 on c] and H_m = hard_iron_gradient on b_m (GatedUpdate); without the hard iron C and B are
+  // zero and add exactly 0.
+  const ErrorVector p_ht = covariance_.middleCols<3>(kTheta) * h_theta + covariance_.col(kHeadingCurvature) +
+                           hard_iron_cross_ * hard_iron_gradient;
+  const Vec3 b_ht = hard_iron_cross_.middleRows<3>(kTheta).transpose() * h_theta +
+                    hard_iron_cross_.row(kHeadingCurvature).transpose() + hard_iron_covariance_ * hard_iron_gradient;
   Eigen::Matrix<double, 1, 1> s;
-  s(0, 0) = h_theta.dot(p_ht.segment<3>(kTheta)) + p_ht(kHeadingCurvature) + sigma_rad * sigma_rad;
+  s(0, 0) = h_theta.dot(p_ht.segment<3>(kTheta)) + p_ht(kHeadingCurvature) + hard_iron_gradient.dot(b_ht) +
+            sigma_rad * sigma_rad;
   Eigen::Matrix<double, 1, 1> nu;
   nu(0, 0) = innovation_rad - 0.5 * qp.trace();
   double nis = 0.0;
-  if (GatedUpdate<1>(p_ht, s, nu, &nis)) {
+  if (GatedUpdate<1>(p_ht, b_ht, s, nu, &nis)) {
     ++counters_.heading_fused;
   } else {
     ++counters_.heading_rejected;
@@ -685,14 +734,16 @@ void ErrorStateEkf::FuseBaro(const BaroSample& baro) noexcept {
   const Mat3 r = filter_state_.attitude.toRotationMatrix();
   const Vec3 r_lever = r * -settings_.imu_position_body_m;
   const Vec3 h_theta = Skew(r_lever).row(2).transpose();
-  const Mat17x1 p_ht = -covariance_.col(kP + 2) + covariance_.middleCols<3>(kTheta) * h_theta + covariance_.col(kBaro);
+  const ErrorVector p_ht = -covariance_.col(kP + 2) + covariance_.middleCols<3>(kTheta) * h_theta + covariance_.col(kBaro);
   Eigen::Matrix<double, 1, 1> s;
   s(0, 0) = -p_ht(kP + 2) + h_theta.dot(p_ht.segment<3>(kTheta)) + p_ht(kBaro) +
             settings_.baro_sigma_m * settings_.baro_sigma_m;
+  const Vec3 b_ht = -hard_iron_cross_.row(kP + 2).transpose() + hard_iron_cross_.middleRows<3>(kTheta).transpose() * h_theta +
+                    hard_iron_cross_.row(kBaro).transpose();
   Eigen::Matrix<double, 1, 1> nu;
   nu(0, 0) = baro.altitude_m - (-(filter_state_.position_ned_m.z() + r_lever.z()) + filter_state_.baro_offset_m);
   double nis = 0.0;
-  if (GatedUpdate<1>(p_ht, s, nu, &nis)) {
+  if (GatedUpdate<1>(p_ht, b_ht, s, nu, &nis)) {
     ++counters_.baro_fused;
   } else {
     ++counters_.baro_rejected;

@@ -41,7 +41,7 @@ TEST(ErrorStateEkfAllocation, FeedAndOutputAllocateNothing) {
 }
 
 // The receiver's per-solution path (Gauss-Markov error, fix loss with its reported fix and accuracy) and the filter
-// weighting by the report and checking it before the alignment.
+// weighting by the report, checking it before the alignment, and estimating the magnetometer's hard iron.
 TEST(ErrorStateEkfAllocation, ReceiverWithCorrelatedErrorAndFixLossAndWeightedFusionAllocateNothing) {
   GnssSensorSettings receiver = RtkSensorProfile().gnss;
   receiver.latency_s = 0.1;
@@ -52,6 +52,7 @@ TEST(ErrorStateEkfAllocation, ReceiverWithCorrelatedErrorAndFixLossAndWeightedFu
   gnss.Reset(3);
   ErrorStateEkfSettings settings;
   settings.gnss_alignment_min_fix = GnssFixType::kRtkFixed;
+  settings.hard_iron_sigma_t = 5e-6;  // and the hard-iron block beside the covariance
   ErrorStateEkf ekf(settings);
   const Vec3 field_body = RotationBodyToNed(Vec3(0.0, 0.0, 0.3)).transpose() * settings.magnetic_field_ned_t;
   const auto feed = [&](int k) {

@@ -14,6 +14,7 @@
 
 #include "helitrack/estimation/error_state_ekf.hpp"
 #include "helitrack/math/chi_square.hpp"
+#include "helitrack/math/rotation.hpp"
 #include "helitrack/sim/sensing.hpp"
 #include "helitrack/sim/sensor_profiles.hpp"
 #include "helitrack/sim/sensors.hpp"
@@ -598,6 +599,79 @@ TEST(ErrorStateEkf, RefusesToAlignOnAPoorFixAndAlignsOnTheFirstGoodOne) {
   const AlignmentOutcome unchecked = AlignThroughAPoorFix(Vec3(5.0, 5.0, 4.0), no_check);
   EXPECT_LT(unchecked.aligned_at_s, 0.5);
   EXPECT_GT(unchecked.error_at_alignment_m, 0.3);
+}
+
+// A hard-iron offset the filter does not know, 5 uT along one body axis (a fifth of the 25 uT horizontal field: up
+// to 0.2 rad of heading), flown on the analytic flight (yaw sweeping 2 rad, tilts of 0.2 rad). Taken as calibrated,
+// the filter's heading is off by what the offset turns; estimating it from a 5 uT prior (hard_iron_sigma_t), the
+// yawing flight separates offset from heading: the heading error RMS from 20 to 40 s and the estimate's error.
+struct HardIronOutcome {
+  double heading_rms_rad = 0.0;
+  Vec3 hard_iron_error_t = Vec3::Zero();
+  Vec3 hard_iron_sigma_t = Vec3::Zero();  ///< the filter's 1-sigma of it at the end
+  double worst_normalised_heading = 0.0;   ///< max |heading error| / its sigma over the whole flight
+};
+
+HardIronOutcome FlyHardIron(const Vec3& hard_iron_t, double filter_sigma_t) {
+  RunOptions o;
+  o.seed = 12;
+  o.duration_s = 40.0;
+  o.sensors.heading.hard_iron_body_t = hard_iron_t;
+  o.tune_filter = [&](ErrorStateEkfSettings* f) { f->hard_iron_sigma_t = filter_sigma_t; };
+  const test::AnalyticFlight flight;
+  double sum = 0.0;
+  long count = 0;
+  HardIronOutcome out;
+  o.observe = [&](ErrorStateEkf& ekf, double t) {
+    // The filter's own heading error (at its horizon), about NED z, against its sigma: from the alignment on.
+    const double heading_error = FilterErrors(ekf, flight, Vec3::Zero()).attitude.z();
+    out.worst_normalised_heading = std::max(out.worst_normalised_heading,
+                                            std::abs(heading_error) / std::sqrt(ekf.covariance()(8, 8)));
+    if (t < 20.0) return;
+    EstimatorOutput e;
+    ekf.Output(&e);
+    const double error = WrapAngle(e.measurement.euler_rad.z() - flight.At(t).euler_rad.z());
+    sum += error * error;
+    ++count;
+    out.hard_iron_error_t = ekf.filter_state().hard_iron_body_t - hard_iron_t;
+    out.hard_iron_sigma_t = ekf.hard_iron_covariance().diagonal().cwiseSqrt();
+  };
+  FlyFilter(o, flight);
+  out.heading_rms_rad = std::sqrt(sum / static_cast<double>(count));
+  return out;
+}
+
+TEST(ErrorStateEkf, AnUnknownHardIronIsEstimatedSoTheHeadingStaysWithin10Mrad) {
+  constexpr double kHardIronT = 5e-6;
+  constexpr double kHeadingRmsTarget = 0.010;
+  for (int axis = 0; axis < 3; ++axis) {
+    const Vec3 hard_iron = kHardIronT * Vec3::Unit(axis);
+    const HardIronOutcome estimated = FlyHardIron(hard_iron, kHardIronT);
+    const HardIronOutcome calibrated = FlyHardIron(hard_iron, 0.0);
+    EXPECT_LT(estimated.heading_rms_rad, kHeadingRmsTarget) << "axis " << axis;
+    // Consistent from the alignment on (the offset's cross-covariance with the aligned heading is what holds this):
+    // within 4 sigma at every sample of the flight.
+    EXPECT_LT(estimated.worst_normalised_heading, 4.0) << "axis " << axis;
+    EXPECT_LT(estimated.hard_iron_error_t.norm(), 0.2 * kHardIronT) << "axis " << axis;
+    // Within its own 3.29 sigma per axis (99.9 %), and the sigma well below the prior: it was learnt.
+    for (int i = 0; i < 3; ++i) {
+      EXPECT_LT(std::abs(estimated.hard_iron_error_t[i]), 3.29 * estimated.hard_iron_sigma_t[i]) << axis << " " << i;
+      EXPECT_LT(estimated.hard_iron_sigma_t[i], 0.2 * kHardIronT) << axis << " " << i;
+    }
+    const std::string a = std::to_string(axis);
+    RecordProperty("heading_rms_estimated_mrad_axis" + a, std::to_string(1e3 * estimated.heading_rms_rad));
+    RecordProperty("heading_rms_calibrated_mrad_axis" + a, std::to_string(1e3 * calibrated.heading_rms_rad));
+    RecordProperty("hard_iron_error_nt_axis" + a, std::to_string(1e9 * estimated.hard_iron_error_t.norm()));
+    RecordProperty("hard_iron_sigma_nt_axis" + a, std::to_string(1e9 * estimated.hard_iron_sigma_t.maxCoeff()));
+    RecordProperty("worst_normalised_heading_axis" + a, std::to_string(estimated.worst_normalised_heading));
+    if (axis < 2) {
+      EXPECT_GT(calibrated.heading_rms_rad, 2.0 * kHeadingRmsTarget) << "axis " << axis;
+    }
+  }
+  // No hard iron: estimating it costs the heading next to nothing.
+  const double without = FlyHardIron(Vec3::Zero(), kHardIronT).heading_rms_rad;
+  EXPECT_LT(without, 0.005);
+  RecordProperty("heading_rms_estimated_mrad_no_hard_iron", std::to_string(1e3 * without));
 }
 
 TEST(ErrorStateEkf, InvalidSettingsNameTheField) {

@@ -4,8 +4,13 @@
 // sections 5-7; docs/sensing.md).
 //
 // Nominal state: IMU position p and ground velocity v in NED, attitude quaternion q (body to NED), accelerometer
-// and gyro biases b_a, b_g, and the barometer's offset o (its altitude of the NED origin, drifting). Error state
-// (16): dx = (dp, dv, dtheta, db_a, db_g, do) with the attitude error about the NED axes, R_true = Exp(dtheta) R.
+// and gyro biases b_a, b_g, the barometer's offset o (its altitude of the NED origin, drifting) and the
+// magnetometer's hard-iron offset b_m (body axes, constant). Error state (19 estimated): dx = (dp, dv, dtheta, db_a,
+// db_g, do, c, db_m) with the attitude error about the NED axes, R_true = Exp(dtheta) R, and c the heading's
+// consider state (below). b_m is estimated only when the filter is given a prior spread for it
+// (hard_iron_sigma_t > 0); otherwise its covariance stays zero and the magnetometer is taken as calibrated. Its
+// block is kept beside the 17x17 covariance of the others (their cross-covariance C, 17x3, and its own, 3x3), so
+// that the filter without it computes exactly what it did before it existed.
 // The 16th state is there because the baro's datum is only known as well as the GNSS height at alignment and then
 // drifts: treated as exact, it biases the height and makes the filter overconfident (EKF2 estimates it apart).
 // With f = f_m - b_a and w = w_m - b_g:
@@ -83,6 +88,10 @@ struct ErrorStateEkfSettings {
   /// Earth field the magnetometer heading is referred to, NED [T] (only its horizontal direction and strength).
   Vec3 magnetic_field_ned_t = Vec3(2.5e-5, 0.0, 4.33e-5);
   double magnetometer_sigma_t = 1.5e-8;  ///< per axis [T]
+  /// Prior 1-sigma per body axis of the magnetometer's hard-iron offset, which the filter then estimates in flight
+  /// as three states (the heading sees it through R (m_b - b_m); yawing and tilting make it observable). 0: the
+  /// magnetometer is taken as calibrated (no estimate) [T].
+  double hard_iron_sigma_t = 0.0;
   double yaw_sigma_rad = 0.0070;         ///< dual-antenna yaw [rad]
   bool fuse_baro = true;
   double baro_sigma_m = 0.10;
@@ -112,6 +121,7 @@ struct NavigationState {
   Vec3 accel_bias_mps2 = Vec3::Zero();
   Vec3 gyro_bias_radps = Vec3::Zero();
   double baro_offset_m = 0.0;  ///< barometric altitude of the NED origin (datum + drift)
+  Vec3 hard_iron_body_t = Vec3::Zero();  ///< magnetometer hard-iron offset, body axes [T]
 };
 
 /// Fixed-capacity FIFO ring (no allocation).
@@ -161,7 +171,8 @@ HeadingSensitivity YawSensitivity(const Mat3& body_to_ned);
 
 class ErrorStateEkf final : public StateEstimator {
  public:
-  /// 16 estimated error states and one consider state (kHeadingCurvature, below).
+  /// 16 estimated error states and one consider state (kHeadingCurvature, below) in covariance(); the hard-iron
+  /// offset's three beside them (hard_iron_covariance, hard_iron_cross_covariance).
   static constexpr int kErrorStates = 17;
   static constexpr int kImuCapacity = 256;  ///< IMU samples in the horizon ring
   static constexpr int kAidingCapacity = 64;
@@ -173,6 +184,7 @@ class ErrorStateEkf final : public StateEstimator {
   /// uncertain, so fusing the heading 50 times a second as if its error were white would take the heading for
   /// known far beyond what the tilt allows; its variance is tr(Q P Q P) / 2 at every heading update.
   static constexpr int kHeadingCurvature = 16;
+  using CrossCovariance = Eigen::Matrix<double, kErrorStates, 3>;
 
   /// `settings` must pass ValidateErrorStateEkfSettings.
   explicit ErrorStateEkf(const ErrorStateEkfSettings& settings);
@@ -194,6 +206,10 @@ class ErrorStateEkf final : public StateEstimator {
   [[nodiscard]] double filter_time_s() const { return filter_time_s_; }
   [[nodiscard]] const NavigationState& filter_state() const { return filter_state_; }
   [[nodiscard]] const Covariance& covariance() const { return covariance_; }
+  /// The hard-iron offset's covariance (body axes) and its cross-covariance with the other error states (zero
+  /// unless hard_iron_sigma_t > 0) [T^2], [.. T].
+  [[nodiscard]] const Mat3& hard_iron_covariance() const { return hard_iron_covariance_; }
+  [[nodiscard]] const CrossCovariance& hard_iron_cross_covariance() const { return hard_iron_cross_; }
   /// Normalised innovation squared of the last gated GNSS position / velocity innovation (3 dof each) and whether
   /// it was a new one since the previous call of TakeGnssNis.
   bool TakeGnssNis(double* position_nis, double* velocity_nis) noexcept;
@@ -220,13 +236,18 @@ class ErrorStateEkf final : public StateEstimator {
   [[nodiscard]] bool GnssFitForAlignment(const GnssSample& gnss) const noexcept;
   void FuseMagnetometer(const MagnetometerSample& mag) noexcept;
   void FuseYaw(double yaw_innovation_rad, double sigma_rad) noexcept;
-  void FuseHeading(double innovation_rad, const HeadingSensitivity& sensitivity, double sigma_rad) noexcept;
+  /// `hard_iron_gradient`: d innovation / d b_m (zero for the dual-antenna yaw).
+  void FuseHeading(double innovation_rad, const HeadingSensitivity& sensitivity, const Vec3& hard_iron_gradient,
+                   double sigma_rad) noexcept;
   void SetHeadingCurvatureVariance(double variance) noexcept;
   void FuseBaro(const BaroSample& baro) noexcept;
+  /// p_ht = P H^T + C H_m^T and b_ht = C^T H^T + B H_m^T of a measurement with Jacobian H on the 17 states and
+  /// H_m on the hard iron (covariance [[P, C], [C^T, B]]); s = H p_ht + H_m b_ht + R.
   template <int M>
-  bool GatedUpdate(const Eigen::Matrix<double, kErrorStates, M>& p_ht, const Eigen::Matrix<double, M, M>& s,
-                   const Eigen::Matrix<double, M, 1>& innovation, double* nis) noexcept;
-  void InjectError(const Eigen::Matrix<double, kErrorStates, 1>& dx) noexcept;
+  bool GatedUpdate(const Eigen::Matrix<double, kErrorStates, M>& p_ht, const Eigen::Matrix<double, 3, M>& b_ht,
+                   const Eigen::Matrix<double, M, M>& s, const Eigen::Matrix<double, M, 1>& innovation,
+                   double* nis) noexcept;
+  void InjectError(const Eigen::Matrix<double, kErrorStates, 1>& dx, const Vec3& hard_iron_dx) noexcept;
   void RecomputeOutput() noexcept;
   [[nodiscard]] Vec3 BodyRateAt(const ImuSample& s, const NavigationState& x) const;
 
@@ -245,6 +266,8 @@ class ErrorStateEkf final : public StateEstimator {
 
   NavigationState filter_state_;
   Covariance covariance_ = Covariance::Zero();
+  CrossCovariance hard_iron_cross_ = CrossCovariance::Zero();  ///< C = E[dx db_m^T]
+  Mat3 hard_iron_covariance_ = Mat3::Zero();                   ///< B = E[db_m db_m^T]
   double filter_time_s_ = 0.0;
   NavigationState output_state_;
   Vec3 output_rate_body_radps_ = Vec3::Zero();
