@@ -194,45 +194,42 @@ TEST(GnssSensor, DeliversAfterTheLatencyStampedWithTheTimeOfValidity) {
   EXPECT_EQ(delivered, 29);  // validity 0.0 ... 2.8 s; 2.9 s arrives at 3.01 s, after the end
 }
 
-TEST(GnssSensor, NoiseVarianceMatchesTheProfileAndOutagesDropSolutions) {
-  GnssSensorSettings s = StandardSensorProfile().gnss;
+// Every solution of a receiver at rest at the origin, `count` samples on its grid, delivered without latency.
+template <class OnSolution>
+void ForEachSolutionAtRest(GnssSensorSettings s, std::uint64_t seed, int count, OnSolution on_solution) {
   s.latency_s = 0.0;
-  s.outage_start_s = 10.0;
-  s.outage_duration_s = 5.0;
   GnssSensor gnss(s);
-  gnss.Reset(11);
-  std::vector<double> north, down_velocity;
-  int in_outage = 0;
-  for (int k = 0; k < 3000; ++k) {
+  gnss.Reset(seed);
+  for (int k = 0; k < count; ++k) {
     const double t = k / s.rate_hz;
     gnss.Sample(t, Vec3::Zero(), Vec3::Zero());
     GnssSample g;
-    while (gnss.PopArrived(t, &g)) {
-      north.push_back(g.position_ned_m.x());
-      down_velocity.push_back(g.velocity_ned_mps.z());
-      if (g.time_s >= 10.0 && g.time_s < 15.0) ++in_outage;
-    }
+    while (gnss.PopArrived(t, &g)) on_solution(g);
   }
+}
+
+TEST(GnssSensor, NoiseVarianceMatchesTheProfileAndOutagesDropSolutions) {
+  GnssSensorSettings s = StandardSensorProfile().gnss;
+  s.outage_start_s = 10.0;
+  s.outage_duration_s = 5.0;
+  std::vector<double> north, down_velocity;
+  int in_outage = 0;
+  ForEachSolutionAtRest(s, 11, 3000, [&](const GnssSample& g) {
+    north.push_back(g.position_ned_m.x());
+    down_velocity.push_back(g.velocity_ned_mps.z());
+    if (g.time_s >= 10.0 && g.time_s < 15.0) ++in_outage;
+  });
   EXPECT_EQ(in_outage, 0);
   EXPECT_EQ(north.size(), 3000u - 50u);
   ExpectVarianceConsistent(north, s.position_sigma_m.x(), "gnss north");
   ExpectVarianceConsistent(down_velocity, s.velocity_sigma_mps.z(), "gnss down velocity");
 }
 
-// The position errors of a receiver at rest at the origin, delivered without latency, one row per solution.
+// The position errors of a receiver at rest at the origin, one row per solution.
 std::vector<Vec3> GnssPositionErrors(const GnssSensorSettings& settings, std::uint64_t seed, int count) {
-  GnssSensorSettings s = settings;
-  s.latency_s = 0.0;
-  GnssSensor gnss(s);
-  gnss.Reset(seed);
   std::vector<Vec3> errors;
   errors.reserve(static_cast<std::size_t>(count));
-  for (int k = 0; k < count; ++k) {
-    const double t = k / s.rate_hz;
-    gnss.Sample(t, Vec3::Zero(), Vec3::Zero());
-    GnssSample g;
-    while (gnss.PopArrived(t, &g)) errors.push_back(g.position_ned_m);
-  }
+  ForEachSolutionAtRest(settings, seed, count, [&](const GnssSample& g) { errors.push_back(g.position_ned_m); });
   return errors;
 }
 
@@ -289,33 +286,25 @@ TEST(GnssSensor, GaussMarkovErrorHasExponentialAutocorrelationAndTheProfileSigma
 // the window it recovers the nominal fix.
 TEST(GnssSensor, ReportsItsFixAndAccuracyAndLosesAndRecoversTheFix) {
   GnssSensorSettings s = RtkSensorProfile().gnss;
-  s.latency_s = 0.0;
   s.fix_loss_start_s = 10.0;
   s.fix_loss_duration_s = 50.0;
-  GnssSensor gnss(s);
-  gnss.Reset(4);
   std::vector<double> lost_north, lost_down;
   int fixed = 0, lost = 0;
-  for (int k = 0; k < 1000; ++k) {
-    const double t = k / s.rate_hz;
-    gnss.Sample(t, Vec3::Zero(), Vec3::Zero());
-    GnssSample g;
-    while (gnss.PopArrived(t, &g)) {
-      const bool in_loss = g.time_s >= 10.0 - 1e-9 && g.time_s < 60.0 - 1e-9;
-      const Vec3& sigma = in_loss ? s.fix_loss_position_sigma_m : s.position_sigma_m;
-      EXPECT_EQ(g.fix_type, in_loss ? GnssFixType::kThreeD : GnssFixType::kRtkFixed) << g.time_s;
-      EXPECT_EQ(g.horizontal_accuracy_m, std::max(sigma.x(), sigma.y())) << g.time_s;
-      EXPECT_EQ(g.vertical_accuracy_m, sigma.z()) << g.time_s;
-      EXPECT_EQ(g.speed_accuracy_mps, s.velocity_sigma_mps.maxCoeff()) << g.time_s;
-      if (in_loss) {
-        ++lost;
-        lost_north.push_back(g.position_ned_m.x());
-        lost_down.push_back(g.position_ned_m.z());
-      } else {
-        ++fixed;
-      }
+  ForEachSolutionAtRest(s, 4, 1000, [&](const GnssSample& g) {
+    const bool in_loss = g.time_s >= 10.0 - 1e-9 && g.time_s < 60.0 - 1e-9;
+    const Vec3& sigma = in_loss ? s.fix_loss_position_sigma_m : s.position_sigma_m;
+    EXPECT_EQ(g.fix_type, in_loss ? GnssFixType::kThreeD : GnssFixType::kRtkFixed) << g.time_s;
+    EXPECT_EQ(g.horizontal_accuracy_m, std::max(sigma.x(), sigma.y())) << g.time_s;
+    EXPECT_EQ(g.vertical_accuracy_m, sigma.z()) << g.time_s;
+    EXPECT_EQ(g.speed_accuracy_mps, s.velocity_sigma_mps.maxCoeff()) << g.time_s;
+    if (in_loss) {
+      ++lost;
+      lost_north.push_back(g.position_ned_m.x());
+      lost_down.push_back(g.position_ned_m.z());
+    } else {
+      ++fixed;
     }
-  }
+  });
   EXPECT_EQ(lost, 500);
   EXPECT_EQ(fixed, 500);
   EXPECT_GT(s.fix_loss_position_sigma_m.x(), 100.0 * s.position_sigma_m.x());  // the RTK profile's fallback
