@@ -135,6 +135,55 @@ INSTANTIATE_TEST_SUITE_P(SensingScenario, RtkClosedLoop,
                                   info.param.controller.substr(0, info.param.controller.find('.'));
                          });
 
+// The world and the filter apart in closed loop: paper_helix_rtk with the tuned MPC, the receiver's noise three
+// times the datasheet (sensors.gnss.*), the filter assuming the datasheet, seeds 1-3. Weighted by what the receiver
+// reports it rejects fewer than 2 % of the solutions and never resets; told nothing (gnss_use_reported_accuracy
+// false) it rejects many and resets, as a filter that assumes its datasheet did before the receiver reported.
+struct MismatchOutcome {
+  double rejected_fraction = 0.0;
+  long resets = 0;
+  double tracking_rms_last10s_m = 0.0;
+};
+
+MismatchOutcome FlyNoiseTimesThree(int seed, bool use_reported_accuracy) {
+  const io::Scenario sc = io::LoadScenario(
+      test::kRtkScenario,
+      {{"sensors.seed=" + std::to_string(seed), "sensors.gnss.position_sigma_m=[0.02548, 0.02548, 0.04448]",
+        "sensors.gnss.velocity_sigma_mps=[0.1274, 0.1274, 0.1274]",
+        std::string("estimator.gnss_use_reported_accuracy=") + (use_reported_accuracy ? "true" : "false")},
+       test::kTunedController});
+  const auto trajectory = io::MakeTrajectory(sc.trajectory);
+  const auto controller = io::MakeController(sc.vehicle, sc.controller);
+  const SimulationResult result = Simulate(sc.vehicle, sc.simulation, *trajectory, *controller);
+  const RunMetrics m = ComputeMetrics(sc.vehicle, sc.simulation, result);
+  const EstimatorCounters& c = m.estimation->counters;
+  MismatchOutcome out;
+  out.rejected_fraction = static_cast<double>(c.gnss_position_rejected + c.gnss_velocity_rejected) /
+                          static_cast<double>(c.gnss_position_fused + c.gnss_position_rejected +
+                                              c.gnss_velocity_fused + c.gnss_velocity_rejected);
+  out.resets = c.resets;
+  out.tracking_rms_last10s_m = m.rms_pos_error_last10s_m;
+  return out;
+}
+
+TEST(SensingScenario, GnssNoiseThreeTimesTheDatasheetIsWeightedByWhatTheReceiverReports) {
+  for (int seed = 1; seed <= 3; ++seed) {
+    const MismatchOutcome weighted = FlyNoiseTimesThree(seed, true);
+    const MismatchOutcome assumed = FlyNoiseTimesThree(seed, false);
+    EXPECT_LT(weighted.rejected_fraction, 0.02) << "seed " << seed;
+    EXPECT_EQ(weighted.resets, 0) << "seed " << seed;
+    EXPECT_LT(weighted.tracking_rms_last10s_m, 0.03) << "seed " << seed;  // the mismatch target for RTK
+    EXPECT_GT(assumed.rejected_fraction, 0.1) << "seed " << seed;
+    EXPECT_GT(assumed.resets, 0) << "seed " << seed;
+    const std::string s = std::to_string(seed);
+    RecordProperty("weighted_rejected_fraction_seed" + s, std::to_string(weighted.rejected_fraction));
+    RecordProperty("weighted_tracking_rms_last10s_mm_seed" + s, std::to_string(1e3 * weighted.tracking_rms_last10s_m));
+    RecordProperty("assumed_rejected_fraction_seed" + s, std::to_string(assumed.rejected_fraction));
+    RecordProperty("assumed_resets_seed" + s, std::to_string(assumed.resets));
+    RecordProperty("assumed_tracking_rms_last10s_mm_seed" + s, std::to_string(1e3 * assumed.tracking_rms_last10s_m));
+  }
+}
+
 // `helitrack compare` and `robustness` with sensors on fly every controller, and every sample, on the same sensor
 // noise (common random numbers through sensors.seed). A flight's raw GNSS error is the receiver's noise alone (the
 // solution minus the truth at its time of validity, on the same grid), so it is the same to rounding in every flight
