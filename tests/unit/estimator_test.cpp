@@ -14,6 +14,7 @@
 
 #include "helitrack/estimation/error_state_ekf.hpp"
 #include "helitrack/math/chi_square.hpp"
+#include "helitrack/math/rotation.hpp"
 #include "helitrack/sim/sensing.hpp"
 #include "helitrack/sim/sensor_profiles.hpp"
 #include "helitrack/sim/sensors.hpp"
@@ -409,6 +410,268 @@ TEST(ErrorStateEkf, RecoversFromATenSecondGnssOutageWithBoundedCovarianceGrowth)
   EXPECT_LT(sigma_end_of_outage, 1.0);
   EXPECT_LT(worst_normalised, 4.0);
   EXPECT_LT(sigma_after, 2.0 * sigma_before);
+}
+
+// The world and the filter apart: the receiver's noise three times the datasheet's (white, or with a correlation
+// time), the filter assuming the datasheet. Told the receiver's reported accuracy (hAcc, vAcc, sAcc) it weights each
+// solution by it; not told, it weights by the datasheet.
+struct ReceiverOutcome {
+  double position_nis_sum = 0.0, velocity_nis_sum = 0.0;
+  long nis_count = 0;
+  long fused = 0, rejected = 0, resets = 0;
+  [[nodiscard]] double RejectedFraction() const { return static_cast<double>(rejected) / (fused + rejected); }
+};
+
+constexpr double kNisFromS = 5.0;
+
+ReceiverOutcome FlyNoisyReceiver(double noise_scale, bool use_reported_accuracy, double correlation_time_s, int runs) {
+  const SensorSettings datasheet = RtkSensors();
+  ReceiverOutcome out;
+  for (int run = 0; run < runs; ++run) {
+    RunOptions o;
+    o.seed = 3000 + run;
+    o.duration_s = 20.0;
+    o.sensors = datasheet;
+    o.sensors.gnss.position_sigma_m *= noise_scale;
+    o.sensors.gnss.velocity_sigma_mps *= noise_scale;
+    o.sensors.gnss.correlation_time_s = correlation_time_s;
+    o.tune_filter = [&](ErrorStateEkfSettings* f) {
+      f->gnss_position_sigma_m = datasheet.gnss.position_sigma_m;
+      f->gnss_velocity_sigma_mps = datasheet.gnss.velocity_sigma_mps;
+      f->gnss_use_reported_accuracy = use_reported_accuracy;
+    };
+    EstimatorCounters counters;
+    o.observe = [&](ErrorStateEkf& ekf, double) {
+      double pn = 0.0, vn = 0.0;
+      // From 5 s on: the alignment gives the vehicle at rest the GNSS velocity's variance, which the solutions
+      // take a few seconds to shrink to the true error's (conservative, so early velocity NIS run low).
+      if (ekf.TakeGnssNis(&pn, &vn) && ekf.filter_time_s() >= kNisFromS) {
+        out.position_nis_sum += pn;
+        out.velocity_nis_sum += vn;
+        ++out.nis_count;
+      }
+      counters = ekf.counters();
+    };
+    FlyFilter(o);
+    out.fused += counters.gnss_position_fused;
+    out.rejected += counters.gnss_position_rejected;
+    out.resets += counters.resets;
+  }
+  return out;
+}
+
+// The NIS of every GNSS solution from 5 s on, summed over M updates of 16 runs, is chi2(3 M) when the filter's S
+// holds the receiver's true noise. Position: inside the 95 % interval when the filter weights by the reported
+// accuracy, far above it when it assumes the datasheet (the innovations are three times what it expects). Velocity:
+// the matched filter's (receiver at its datasheet) runs 4 % low (2.88 per 3 dof; see docs/sensing.md), so the told
+// filter's is held to the matched one's, within 3.29 sigma of the difference of two means of 3 M dof. Weighted, it
+// rejects fewer than 2 % of the solutions and never resets, also with a 1 s correlation time (each solution's NIS is
+// still chi2(3); the correlation makes the filter average fewer independent errors than it counts).
+TEST(ErrorStateEkf, GnssNisIsChiSquareWhenWeightedByTheReceiversReportedAccuracy) {
+  constexpr int kRuns = 16;
+  const ReceiverOutcome told = FlyNoisyReceiver(3.0, true, 0.0, kRuns);
+  const double m = static_cast<double>(told.nis_count);
+  ASSERT_GT(m, 16.0 * 140.0);
+  EXPECT_GT(told.position_nis_sum, ChiSquareQuantile(0.025, 3.0 * m));
+  EXPECT_LT(told.position_nis_sum, ChiSquareQuantile(0.975, 3.0 * m));
+  const ReceiverOutcome matched = FlyNoisyReceiver(1.0, true, 0.0, kRuns);
+  const double told_velocity = told.velocity_nis_sum / m;
+  const double matched_velocity = matched.velocity_nis_sum / static_cast<double>(matched.nis_count);
+  EXPECT_NEAR(told_velocity / matched_velocity, 1.0, 3.29 * std::sqrt(2.0 * 2.0 / (3.0 * m)));
+  EXPECT_LT(told.RejectedFraction(), 0.02);
+  EXPECT_EQ(told.resets, 0);
+  RecordProperty("told_mean_position_nis", std::to_string(told.position_nis_sum / m));
+  RecordProperty("told_mean_velocity_nis", std::to_string(told_velocity));
+  RecordProperty("matched_mean_position_nis",
+                 std::to_string(matched.position_nis_sum / static_cast<double>(matched.nis_count)));
+  RecordProperty("matched_mean_velocity_nis", std::to_string(matched_velocity));
+  RecordProperty("told_rejected_fraction", std::to_string(told.RejectedFraction()));
+
+  const ReceiverOutcome not_told = FlyNoisyReceiver(3.0, false, 0.0, kRuns);
+  const double mn = static_cast<double>(not_told.nis_count);
+  EXPECT_GT(not_told.position_nis_sum, ChiSquareQuantile(0.975, 3.0 * mn));
+  EXPECT_GT(not_told.velocity_nis_sum / mn, 2.0 * matched_velocity);
+  EXPECT_GT(not_told.RejectedFraction(), 0.02);
+  RecordProperty("not_told_mean_position_nis", std::to_string(not_told.position_nis_sum / mn));
+  RecordProperty("not_told_mean_velocity_nis", std::to_string(not_told.velocity_nis_sum / mn));
+  RecordProperty("not_told_rejected_fraction", std::to_string(not_told.RejectedFraction()));
+
+  const ReceiverOutcome correlated = FlyNoisyReceiver(3.0, true, 1.0, kRuns);
+  EXPECT_LT(correlated.RejectedFraction(), 0.02);
+  EXPECT_EQ(correlated.resets, 0);
+  RecordProperty("correlated_rejected_fraction", std::to_string(correlated.RejectedFraction()));
+  RecordProperty("correlated_mean_position_nis",
+                 std::to_string(correlated.position_nis_sum / static_cast<double>(correlated.nis_count)));
+}
+
+// An RTK fix lost in flight for 5 s (the receiver falls back to its 1.3 m standalone solution, and says so) and
+// recovered: weighted by the reported accuracy the filter fuses the fallback solutions as the metre-class fixes they
+// are, needs no reset, and is back to centimetres after the recovery. Assuming the RTK figures throughout, it rejects
+// them, and resets to one of them after 2 s.
+struct FixLossOutcome {
+  long rejected = 0, resets = 0;
+  double worst_after_recovery_m = 0.0;  ///< output position error from 2 s after the recovery on
+};
+
+FixLossOutcome FlyFixLoss(bool use_reported_accuracy) {
+  RunOptions o;
+  o.seed = 8;
+  o.duration_s = 24.0;
+  o.sensors.gnss.fix_loss_start_s = 10.0;
+  o.sensors.gnss.fix_loss_duration_s = 5.0;
+  o.tune_filter = [&](ErrorStateEkfSettings* f) { f->gnss_use_reported_accuracy = use_reported_accuracy; };
+  const test::AnalyticFlight flight;
+  FixLossOutcome out;
+  o.observe = [&](ErrorStateEkf& ekf, double t) {
+    EstimatorOutput e;
+    ekf.Output(&e);
+    if (t > 17.0)
+      out.worst_after_recovery_m =
+          std::max(out.worst_after_recovery_m, (e.measurement.position_ned_m - flight.At(t).position_ned_m).norm());
+    out.rejected = ekf.counters().gnss_position_rejected;
+    out.resets = ekf.counters().resets;
+  };
+  FlyFilter(o, flight);
+  return out;
+}
+
+TEST(ErrorStateEkf, ARtkFixLostAndRecoveredIsWeightedByTheReportedAccuracy) {
+  const FixLossOutcome weighted = FlyFixLoss(true);
+  EXPECT_EQ(weighted.resets, 0);
+  EXPECT_LE(weighted.rejected, 2);  // of 240 (a chance rejection or two at the 1e-4 gate)
+  EXPECT_LT(weighted.worst_after_recovery_m, 0.03);
+  const FixLossOutcome assumed = FlyFixLoss(false);
+  EXPECT_GE(assumed.resets, 1);
+  EXPECT_GT(assumed.rejected, 10);
+}
+
+// EKF2's pre-flight checks in their simplest form: the filter aligns only on a solution whose fix type and reported
+// accuracies pass. A vehicle at rest whose receiver reports a poor fix until t = 1 s: the filter keeps aligning
+// until the first good solution arrives (valid at 1 s, delivered 0.11 s later) and then starts centimetres from the
+// truth; without the check it aligns on the poor fix, a metre off.
+struct AlignmentOutcome {
+  double aligned_at_s = 1e9;
+  double error_at_alignment_m = 0.0;
+};
+
+AlignmentOutcome AlignThroughAPoorFix(const Vec3& poor_sigma_m, const std::function<void(ErrorStateEkfSettings*)>& tune) {
+  test::AnalyticFlight at_rest;
+  at_rest.position_amplitude_m.setZero();
+  at_rest.euler_amplitude_rad.setZero();
+  RunOptions o;
+  o.seed = 5;
+  o.duration_s = 3.0;
+  o.sensors.gnss.fix_loss_start_s = -10.0;
+  o.sensors.gnss.fix_loss_duration_s = 11.0;  // lost until t = 1 s
+  o.sensors.gnss.fix_loss_position_sigma_m = poor_sigma_m;
+  o.tune_filter = tune;
+  AlignmentOutcome out;
+  o.observe = [&](ErrorStateEkf& ekf, double t) {
+    if (t >= out.aligned_at_s) return;
+    EstimatorOutput e;
+    ekf.Output(&e);
+    out.aligned_at_s = t;
+    out.error_at_alignment_m = (e.measurement.position_ned_m - at_rest.At(t).position_ned_m).norm();
+  };
+  FlyFilter(o, at_rest);
+  return out;
+}
+
+TEST(ErrorStateEkf, RefusesToAlignOnAPoorFixAndAlignsOnTheFirstGoodOne) {
+  const Vec3 standalone = RtkSensors().gnss.fix_loss_position_sigma_m;  // a 3-D fix, 1.3 m: within EKF2's 3 m
+  const auto require_rtk = [](ErrorStateEkfSettings* f) { f->gnss_alignment_min_fix = GnssFixType::kRtkFixed; };
+  const auto no_check = [](ErrorStateEkfSettings* f) {
+    f->gnss_alignment_max_horizontal_accuracy_m = f->gnss_alignment_max_vertical_accuracy_m = 1e3;
+  };
+  const double first_good_arrival = 1.0 + RtkSensors().gnss.latency_s;
+  // The fix type: an RTK fix required, a 3-D one reported.
+  const AlignmentOutcome by_fix = AlignThroughAPoorFix(standalone, require_rtk);
+  EXPECT_GE(by_fix.aligned_at_s, first_good_arrival - 1e-9);
+  EXPECT_LT(by_fix.aligned_at_s, first_good_arrival + 0.02);
+  EXPECT_LT(by_fix.error_at_alignment_m, 0.05);
+  const AlignmentOutcome any_fix = AlignThroughAPoorFix(standalone, nullptr);
+  EXPECT_LT(any_fix.aligned_at_s, 0.5);
+  EXPECT_GT(any_fix.error_at_alignment_m, 0.3);
+  // The accuracy: hAcc 5 m, above EKF2's 3 m.
+  const AlignmentOutcome by_accuracy = AlignThroughAPoorFix(Vec3(5.0, 5.0, 4.0), nullptr);
+  EXPECT_GE(by_accuracy.aligned_at_s, first_good_arrival - 1e-9);
+  EXPECT_LT(by_accuracy.error_at_alignment_m, 0.05);
+  const AlignmentOutcome unchecked = AlignThroughAPoorFix(Vec3(5.0, 5.0, 4.0), no_check);
+  EXPECT_LT(unchecked.aligned_at_s, 0.5);
+  EXPECT_GT(unchecked.error_at_alignment_m, 0.3);
+}
+
+// A hard-iron offset the filter does not know, 5 uT along one body axis (a fifth of the 25 uT horizontal field: up
+// to 0.2 rad of heading), flown on the analytic flight (yaw sweeping 2 rad, tilts of 0.2 rad). Taken as calibrated,
+// the filter's heading is off by what the offset turns; estimating it from a 5 uT prior (hard_iron_sigma_t), the
+// yawing flight separates offset from heading: the heading error RMS from 20 to 40 s and the estimate's error.
+struct HardIronOutcome {
+  double heading_rms_rad = 0.0;
+  Vec3 hard_iron_error_t = Vec3::Zero();
+  Vec3 hard_iron_sigma_t = Vec3::Zero();  ///< the filter's 1-sigma of it at the end
+  double worst_normalised_heading = 0.0;   ///< max |heading error| / its sigma over the whole flight
+};
+
+HardIronOutcome FlyHardIron(const Vec3& hard_iron_t, double filter_sigma_t) {
+  RunOptions o;
+  o.seed = 12;
+  o.duration_s = 40.0;
+  o.sensors.heading.hard_iron_body_t = hard_iron_t;
+  o.tune_filter = [&](ErrorStateEkfSettings* f) { f->hard_iron_sigma_t = filter_sigma_t; };
+  const test::AnalyticFlight flight;
+  double sum = 0.0;
+  long count = 0;
+  HardIronOutcome out;
+  o.observe = [&](ErrorStateEkf& ekf, double t) {
+    // The filter's own heading error (at its horizon), about NED z, against its sigma: from the alignment on.
+    const double heading_error = FilterErrors(ekf, flight, Vec3::Zero()).attitude.z();
+    out.worst_normalised_heading = std::max(out.worst_normalised_heading,
+                                            std::abs(heading_error) / std::sqrt(ekf.covariance()(8, 8)));
+    if (t < 20.0) return;
+    EstimatorOutput e;
+    ekf.Output(&e);
+    const double error = WrapAngle(e.measurement.euler_rad.z() - flight.At(t).euler_rad.z());
+    sum += error * error;
+    ++count;
+    out.hard_iron_error_t = ekf.filter_state().hard_iron_body_t - hard_iron_t;
+    out.hard_iron_sigma_t = ekf.hard_iron_covariance().diagonal().cwiseSqrt();
+  };
+  FlyFilter(o, flight);
+  out.heading_rms_rad = std::sqrt(sum / static_cast<double>(count));
+  return out;
+}
+
+TEST(ErrorStateEkf, AnUnknownHardIronIsEstimatedSoTheHeadingStaysWithin10Mrad) {
+  constexpr double kHardIronT = 5e-6;
+  constexpr double kHeadingRmsTarget = 0.010;
+  for (int axis = 0; axis < 3; ++axis) {
+    const Vec3 hard_iron = kHardIronT * Vec3::Unit(axis);
+    const HardIronOutcome estimated = FlyHardIron(hard_iron, kHardIronT);
+    const HardIronOutcome calibrated = FlyHardIron(hard_iron, 0.0);
+    EXPECT_LT(estimated.heading_rms_rad, kHeadingRmsTarget) << "axis " << axis;
+    // Consistent from the alignment on (the offset's cross-covariance with the aligned heading is what holds this):
+    // within 4 sigma at every sample of the flight.
+    EXPECT_LT(estimated.worst_normalised_heading, 4.0) << "axis " << axis;
+    EXPECT_LT(estimated.hard_iron_error_t.norm(), 0.2 * kHardIronT) << "axis " << axis;
+    // Within its own 3.29 sigma per axis (99.9 %), and the sigma well below the prior: it was learnt.
+    for (int i = 0; i < 3; ++i) {
+      EXPECT_LT(std::abs(estimated.hard_iron_error_t[i]), 3.29 * estimated.hard_iron_sigma_t[i]) << axis << " " << i;
+      EXPECT_LT(estimated.hard_iron_sigma_t[i], 0.2 * kHardIronT) << axis << " " << i;
+    }
+    const std::string a = std::to_string(axis);
+    RecordProperty("heading_rms_estimated_mrad_axis" + a, std::to_string(1e3 * estimated.heading_rms_rad));
+    RecordProperty("heading_rms_calibrated_mrad_axis" + a, std::to_string(1e3 * calibrated.heading_rms_rad));
+    RecordProperty("hard_iron_error_nt_axis" + a, std::to_string(1e9 * estimated.hard_iron_error_t.norm()));
+    RecordProperty("hard_iron_sigma_nt_axis" + a, std::to_string(1e9 * estimated.hard_iron_sigma_t.maxCoeff()));
+    RecordProperty("worst_normalised_heading_axis" + a, std::to_string(estimated.worst_normalised_heading));
+    if (axis < 2) {
+      EXPECT_GT(calibrated.heading_rms_rad, 2.0 * kHeadingRmsTarget) << "axis " << axis;
+    }
+  }
+  // No hard iron: estimating it costs the heading next to nothing.
+  const double without = FlyHardIron(Vec3::Zero(), kHardIronT).heading_rms_rad;
+  EXPECT_LT(without, 0.005);
+  RecordProperty("heading_rms_estimated_mrad_no_hard_iron", std::to_string(1e3 * without));
 }
 
 TEST(ErrorStateEkf, InvalidSettingsNameTheField) {

@@ -50,12 +50,44 @@ TEST(SensingScenario, BadInputNamesTheKey) {
   EXPECT_NE(on_perfect.find("rtk|standard"), std::string::npos) << on_perfect;
   EXPECT_EQ(LoadError("estimator.fusion_horizon_s=0.2", test::kPaperScenario),
             "unknown setting 'estimator.fusion_horizon_s' (from --set estimator.fusion_horizon_s)");
+  // What the filter assumes: a negative or non-finite noise figure, a correlation time that is not positive, a
+  // pre-flight limit that is not positive, an unknown fix type; each named with its place.
+  EXPECT_EQ(LoadError("estimator.gyro_noise_density_radps_rthz=-1"),
+            "estimator.gyro_noise_density_radps_rthz must be non-negative, got -1 (from --set "
+            "estimator.gyro_noise_density_radps_rthz)");
+  EXPECT_EQ(LoadError("estimator.gnss_position_sigma_m=[0.01, -0.01, 0.02]"),
+            "estimator.gnss_position_sigma_m must be non-negative, got -0.01 (from --set estimator.gnss_position_sigma_m)");
+  EXPECT_EQ(LoadError("estimator.magnetometer_sigma_t=.nan"),
+            "estimator.magnetometer_sigma_t must be a finite number, got '.nan' (from --set estimator.magnetometer_sigma_t)");
+  EXPECT_EQ(LoadError("estimator.gnss_alignment_max_horizontal_accuracy_m=0"),
+            "estimator.gnss_alignment_max_horizontal_accuracy_m must be positive, got 0 (from --set "
+            "estimator.gnss_alignment_max_horizontal_accuracy_m)");
+  EXPECT_EQ(LoadError("estimator.gnss_alignment_min_fix=dgps"),
+            "estimator.gnss_alignment_min_fix must be one of 3d|rtk_float|rtk_fixed, got 'dgps' (from --set "
+            "estimator.gnss_alignment_min_fix)");
+  EXPECT_EQ(LoadError("sensors.gnss.correlation_time_s=0"),
+            "sensors.gnss.correlation_time_s must be positive (leave it out for white noise), got 0 (from --set "
+            "sensors.gnss.correlation_time_s)");
+  EXPECT_NE(LoadError("sensors.gnss.correlation_time_s=-2").find("sensors.gnss.correlation_time_s must be positive"),
+            std::string::npos);
+  EXPECT_NE(LoadError("sensors.gnss.fix_loss_position_sigma_m=[1, 1, -1]")
+                .find("sensors.gnss.fix_loss_position_sigma_m must be non-negative"),
+            std::string::npos);
+  EXPECT_EQ(LoadError("sensors.gnss.correlation_time_s=1.5"), "");
   // Exit code 2 from the CLI, the key on stderr, nothing written.
   const std::string out = ::testing::TempDir() + "/sensing_bad_rate";
   const test::CommandResult r = test::RunCommand(std::string(HELITRACK_CLI) + " run " + kRtkScenario + " --out " + out +
                                                  " --set sensors.gnss.rate_hz=30");
   EXPECT_EQ(r.exit_code, 2) << r.output;
   EXPECT_NE(r.output.find("sensors.gnss.rate_hz"), std::string::npos) << r.output;
+  const test::CommandResult assumed = test::RunCommand(std::string(HELITRACK_CLI) + " run " + kRtkScenario +
+                                                       " --out " + out + " --set estimator.baro_sigma_m=-0.1");
+  EXPECT_EQ(assumed.exit_code, 2) << assumed.output;
+  EXPECT_NE(assumed.output.find("estimator.baro_sigma_m must be non-negative"), std::string::npos) << assumed.output;
+  const test::CommandResult correlation = test::RunCommand(std::string(HELITRACK_CLI) + " run " + kRtkScenario +
+                                                           " --out " + out + " --set sensors.gnss.correlation_time_s=0");
+  EXPECT_EQ(correlation.exit_code, 2) << correlation.output;
+  EXPECT_NE(correlation.output.find("sensors.gnss.correlation_time_s"), std::string::npos) << correlation.output;
 }
 
 // The whole 40 s flights of the RTK scenarios, gust included, with both controllers on the same sensor seed
@@ -102,6 +134,55 @@ INSTANTIATE_TEST_SUITE_P(SensingScenario, RtkClosedLoop,
                            return info.param.scenario.substr(0, info.param.scenario.find('.')) + "_" +
                                   info.param.controller.substr(0, info.param.controller.find('.'));
                          });
+
+// The world and the filter apart in closed loop: paper_helix_rtk with the tuned MPC, the receiver's noise three
+// times the datasheet (sensors.gnss.*), the filter assuming the datasheet, seeds 1-3. Weighted by what the receiver
+// reports it rejects fewer than 2 % of the solutions and never resets; told nothing (gnss_use_reported_accuracy
+// false) it rejects many and resets, as a filter that assumes its datasheet did before the receiver reported.
+struct MismatchOutcome {
+  double rejected_fraction = 0.0;
+  long resets = 0;
+  double tracking_rms_last10s_m = 0.0;
+};
+
+MismatchOutcome FlyNoiseTimesThree(int seed, bool use_reported_accuracy) {
+  const io::Scenario sc = io::LoadScenario(
+      test::kRtkScenario,
+      {{"sensors.seed=" + std::to_string(seed), "sensors.gnss.position_sigma_m=[0.02548, 0.02548, 0.04448]",
+        "sensors.gnss.velocity_sigma_mps=[0.1274, 0.1274, 0.1274]",
+        std::string("estimator.gnss_use_reported_accuracy=") + (use_reported_accuracy ? "true" : "false")},
+       test::kTunedController});
+  const auto trajectory = io::MakeTrajectory(sc.trajectory);
+  const auto controller = io::MakeController(sc.vehicle, sc.controller);
+  const SimulationResult result = Simulate(sc.vehicle, sc.simulation, *trajectory, *controller);
+  const RunMetrics m = ComputeMetrics(sc.vehicle, sc.simulation, result);
+  const EstimatorCounters& c = m.estimation->counters;
+  MismatchOutcome out;
+  out.rejected_fraction = static_cast<double>(c.gnss_position_rejected + c.gnss_velocity_rejected) /
+                          static_cast<double>(c.gnss_position_fused + c.gnss_position_rejected +
+                                              c.gnss_velocity_fused + c.gnss_velocity_rejected);
+  out.resets = c.resets;
+  out.tracking_rms_last10s_m = m.rms_pos_error_last10s_m;
+  return out;
+}
+
+TEST(SensingScenario, GnssNoiseThreeTimesTheDatasheetIsWeightedByWhatTheReceiverReports) {
+  for (int seed = 1; seed <= 3; ++seed) {
+    const MismatchOutcome weighted = FlyNoiseTimesThree(seed, true);
+    const MismatchOutcome assumed = FlyNoiseTimesThree(seed, false);
+    EXPECT_LT(weighted.rejected_fraction, 0.02) << "seed " << seed;
+    EXPECT_EQ(weighted.resets, 0) << "seed " << seed;
+    EXPECT_LT(weighted.tracking_rms_last10s_m, 0.03) << "seed " << seed;  // the mismatch target for RTK
+    EXPECT_GT(assumed.rejected_fraction, 0.1) << "seed " << seed;
+    EXPECT_GT(assumed.resets, 0) << "seed " << seed;
+    const std::string s = std::to_string(seed);
+    RecordProperty("weighted_rejected_fraction_seed" + s, std::to_string(weighted.rejected_fraction));
+    RecordProperty("weighted_tracking_rms_last10s_mm_seed" + s, std::to_string(1e3 * weighted.tracking_rms_last10s_m));
+    RecordProperty("assumed_rejected_fraction_seed" + s, std::to_string(assumed.rejected_fraction));
+    RecordProperty("assumed_resets_seed" + s, std::to_string(assumed.resets));
+    RecordProperty("assumed_tracking_rms_last10s_mm_seed" + s, std::to_string(1e3 * assumed.tracking_rms_last10s_m));
+  }
+}
 
 // `helitrack compare` and `robustness` with sensors on fly every controller, and every sample, on the same sensor
 // noise (common random numbers through sensors.seed). A flight's raw GNSS error is the receiver's noise alone (the
@@ -165,6 +246,25 @@ TEST(SensingScenario, ASensorsOverrideChangesTheWorldAndAnEstimatorOverrideTheAs
   const auto [fast_world, fast_filter] = filter_of({"sensors.imu.rate_hz=500"});
   EXPECT_DOUBLE_EQ(fast_filter.imu_period_s, 1.0 / 500.0);
   (void)fast_world;
+  // The receiver's error model and the Earth field are the world's; the field the filter refers its heading to, and
+  // whether it weights by the receiver's report, are its own.
+  const auto [receiver_world, receiver_filter] =
+      filter_of({"sensors.gnss.correlation_time_s=1", "sensors.gnss.fix_type=rtk_float",
+                 "sensors.heading.field_ned_t=[2.0e-5, 1.0e-6, 4.0e-5]"});
+  EXPECT_EQ(receiver_world.gnss.correlation_time_s, 1.0);
+  EXPECT_EQ(receiver_world.gnss.fix_type, GnssFixType::kRtkFloat);
+  EXPECT_EQ(datasheet_world.gnss.correlation_time_s, 0.0);  // the profile's receiver is white
+  EXPECT_EQ(datasheet_world.gnss.fix_type, GnssFixType::kRtkFixed);
+  EXPECT_EQ(receiver_world.heading.field_ned_t, Vec3(2.0e-5, 1.0e-6, 4.0e-5));
+  EXPECT_EQ(receiver_filter.magnetic_field_ned_t, datasheet_filter.magnetic_field_ned_t);
+  EXPECT_TRUE(receiver_filter.gnss_use_reported_accuracy);
+  const auto [field_world, field_filter] =
+      filter_of({"estimator.magnetic_field_ned_t=[2.0e-5, 1.0e-6, 4.0e-5]", "estimator.gnss_use_reported_accuracy=false",
+                 "estimator.gnss_alignment_min_fix=rtk_fixed"});
+  EXPECT_EQ(field_filter.magnetic_field_ned_t, Vec3(2.0e-5, 1.0e-6, 4.0e-5));
+  EXPECT_EQ(field_world.heading.field_ned_t, datasheet_world.heading.field_ned_t);
+  EXPECT_FALSE(field_filter.gnss_use_reported_accuracy);
+  EXPECT_EQ(field_filter.gnss_alignment_min_fix, GnssFixType::kRtkFixed);
 }
 
 }  // namespace
