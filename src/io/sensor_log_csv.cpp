@@ -25,6 +25,9 @@ const std::vector<std::string> kGnssColumns = {"time_s",
                                                "velocity_north_mps",
                                                "velocity_east_mps",
                                                "velocity_down_mps"};
+// What a receiver reports with each fix (UBX-NAV-PVT): optional in a user's log.
+const std::vector<std::string> kGnssReportColumns = {"fix_type", "horizontal_accuracy_m", "vertical_accuracy_m",
+                                                     "speed_accuracy_mps"};
 const std::vector<std::string> kMagnetometerColumns = {"time_s", "field_x_t", "field_y_t", "field_z_t"};
 const std::vector<std::string> kYawColumns = {"time_s", "yaw_rad"};
 const std::vector<std::string> kBaroColumns = {"time_s", "altitude_m"};
@@ -75,9 +78,10 @@ struct Table {
   const std::vector<double>& operator[](const std::string& name) const { return columns.at(name); }
 };
 
-// Strict: the header must hold every `required` column and nothing else but columns starting with `extra_prefix`
-// (when given); every value a finite number; time_s strictly increasing.
-Table ReadTable(const fs::path& file, const std::vector<std::string>& required, const std::string& extra_prefix) {
+// Strict: the header must hold every `required` column and nothing else but the `optional` ones and columns
+// starting with `extra_prefix` (when given); every value a finite number; time_s strictly increasing.
+Table ReadTable(const fs::path& file, const std::vector<std::string>& required, const std::string& extra_prefix,
+                const std::vector<std::string>& optional = {}) {
   const std::string name = file.string();
   std::error_code ec;
   if (!fs::is_regular_file(file, ec)) throw ConfigError("sensor log file '" + name + "' is missing");
@@ -101,6 +105,7 @@ Table ReadTable(const fs::path& file, const std::vector<std::string>& required, 
       for (std::size_t c = 0; c < fields.size(); ++c) {
         const std::string& f = fields[c];
         const bool known = std::find(required.begin(), required.end(), f) != required.end() ||
+                           std::find(optional.begin(), optional.end(), f) != optional.end() ||
                            (!extra_prefix.empty() && f.rfind(extra_prefix, 0) == 0 && f.size() > extra_prefix.size());
         if (!known)
           throw ConfigError(where + " column " + std::to_string(c + 1) + ": unknown column '" + CutValue(f) + "'");
@@ -156,8 +161,12 @@ void WriteSensorLog(const fs::path& folder, const SensorLog& log) {
   rows.clear();
   for (const GnssSample& s : log.gnss)
     rows.push_back({s.time_s, s.position_ned_m.x(), s.position_ned_m.y(), s.position_ned_m.z(),
-                    s.velocity_ned_mps.x(), s.velocity_ned_mps.y(), s.velocity_ned_mps.z()});
-  if (!rows.empty()) WriteTable(folder / "gnss.csv", kGnssColumns, rows);
+                    s.velocity_ned_mps.x(), s.velocity_ned_mps.y(), s.velocity_ned_mps.z(),
+                    static_cast<double>(static_cast<int>(s.fix_type)), s.horizontal_accuracy_m, s.vertical_accuracy_m,
+                    s.speed_accuracy_mps});
+  std::vector<std::string> gnss_header = kGnssColumns;
+  gnss_header.insert(gnss_header.end(), kGnssReportColumns.begin(), kGnssReportColumns.end());
+  if (!rows.empty()) WriteTable(folder / "gnss.csv", gnss_header, rows);
   rows.clear();
   for (const MagnetometerSample& s : log.magnetometer)
     rows.push_back({s.time_s, s.field_body_t.x(), s.field_body_t.y(), s.field_body_t.z()});
@@ -196,12 +205,31 @@ SensorLog ReadSensorLog(const fs::path& folder) {
     }
   }
   if (fs::exists(folder / "gnss.csv", ec)) {
-    const Table t = ReadTable(folder / "gnss.csv", kGnssColumns, "");
+    const fs::path file = folder / "gnss.csv";
+    const Table t = ReadTable(file, kGnssColumns, "", kGnssReportColumns);
+    const auto has = [&](const std::string& c) { return t.columns.count(c) > 0; };
     for (std::size_t i = 0; i < t.rows; ++i) {
       GnssSample s;
       s.time_s = t["time_s"][i];
       s.position_ned_m = Row3(t, "north_m", "east_m", "down_m", i);
       s.velocity_ned_mps = Row3(t, "velocity_north_mps", "velocity_east_mps", "velocity_down_mps", i);
+      if (has("fix_type")) {
+        const double code = t["fix_type"][i];
+        if (code != 0.0 && code != 1.0 && code != 2.0)
+          throw ConfigError(file.string() + " row " + std::to_string(i + 1) + " column fix_type: expected 0 (3d), 1 "
+                            "(rtk_float) or 2 (rtk_fixed), got " + FormatNumber(code));
+        s.fix_type = static_cast<GnssFixType>(static_cast<int>(code));
+      }
+      for (const auto& [column, member] : {std::pair{"horizontal_accuracy_m", &GnssSample::horizontal_accuracy_m},
+                                           {"vertical_accuracy_m", &GnssSample::vertical_accuracy_m},
+                                           {"speed_accuracy_mps", &GnssSample::speed_accuracy_mps}}) {
+        if (!has(column)) continue;
+        const double v = t[column][i];
+        if (v < 0.0)
+          throw ConfigError(file.string() + " row " + std::to_string(i + 1) + " column " + column +
+                            ": expected an accuracy >= 0 (0: not reported), got " + FormatNumber(v));
+        s.*member = v;
+      }
       log.gnss.push_back(s);
     }
   }

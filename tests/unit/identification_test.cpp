@@ -248,6 +248,12 @@ TEST(SensorLogCsv, RoundTripsBitForBitAndRefusesBrokenLogsNamingFileLineAndColum
     EXPECT_EQ(back.imu[i].gyro_radps, log.imu[i].gyro_radps);
     EXPECT_EQ(back.imu[i].accel_mps2, log.imu[i].accel_mps2);
   }
+  for (std::size_t i = 0; i < log.gnss.size(); ++i) {
+    EXPECT_EQ(back.gnss[i].velocity_ned_mps, log.gnss[i].velocity_ned_mps);
+    EXPECT_EQ(back.gnss[i].fix_type, log.gnss[i].fix_type);
+    EXPECT_EQ(back.gnss[i].horizontal_accuracy_m, log.gnss[i].horizontal_accuracy_m);
+  }
+  EXPECT_GT(log.gnss.back().horizontal_accuracy_m, 0.0);  // the receiver reports it (rtk profile)
   for (std::size_t i = 0; i < log.actuator_time_s.size(); ++i) {
     EXPECT_EQ(back.actuator_command[i], log.actuator_command[i]);
     EXPECT_EQ(back.excitation[0][i], log.excitation[0][i]);
@@ -282,7 +288,8 @@ TEST(SensorLogCsv, RoundTripsBitForBitAndRefusesBrokenLogsNamingFileLineAndColum
   broken("actuators.csv", replace_first("excitation.actuator.tilt_lat_rad", "excitation.actuator.tilt_rad"),
          {"actuators.csv", "excitation.actuator.tilt_rad"});
   broken("gnss.csv", [](std::string text) { return text.substr(0, text.find('\n', 200)) + "\n1,2\n"; },
-         {"gnss.csv", "expected 7 values"});
+         {"gnss.csv", "expected 11 values"});
+  broken("gnss.csv", replace_first(",2,", ",7,"), {"gnss.csv", "fix_type"});
   const test::ScratchDir empty("sensor_log_empty");
   EXPECT_THROW((void)io::ReadSensorLog(empty.path()), io::ConfigError);
 }

@@ -3,7 +3,9 @@
 // header naming its columns and time_s first, SI units, body axes x forward, y right, z down, NED for GNSS:
 //   imu.csv           time_s, gyro_x_radps, gyro_y_radps, gyro_z_radps, accel_x_mps2, accel_y_mps2, accel_z_mps2
 //   gnss.csv          time_s (of validity), north_m, east_m, down_m, velocity_north_mps, velocity_east_mps,
-//                     velocity_down_mps
+//                     velocity_down_mps, and optionally what the receiver reports with the fix: fix_type (0: 3-D,
+//                     1: RTK float, 2: RTK fixed), horizontal_accuracy_m, vertical_accuracy_m, speed_accuracy_mps
+//                     (UBX-NAV-PVT's hAcc, vAcc, sAcc; 0: not reported)
 //   magnetometer.csv  time_s, field_x_t, field_y_t, field_z_t            (if the vehicle has one)
 //   yaw.csv           time_s, yaw_rad                                      (dual-antenna heading, if any)
 //   baro.csv          time_s, altitude_m                                   (if any)
