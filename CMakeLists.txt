@@ -104,7 +104,7 @@ target_link_libraries(helitrack_analysis PUBLIC helitrack_io PRIVATE ${FFTW3_LIB
 # libceres-dev) fits them; only this layer includes its headers.
 find_package(Ceres REQUIRED)
 helitrack_layer(helitrack_identify src/identify/*.cpp)
-target_link_libraries(helitrack_identify PUBLIC helitrack_analysis PRIVATE Ceres::ceres fmt::fmt
+target_link_libraries(helitrack_identify PUBLIC helitrack_analysis PRIVATE Ceres::ceres fmt::fmt yaml-cpp
                       $<BUILD_INTERFACE:helitrack_warnings>)
 
 # Tuning: controller settings found by optimisation over studies (NLopt: CRS2-LM then BOBYQA; docs/tuning.md).

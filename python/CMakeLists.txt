@@ -29,7 +29,7 @@ set_target_properties(helitrack_python PROPERTIES
   OUTPUT_NAME _helitrack
   LIBRARY_OUTPUT_DIRECTORY ${HELITRACK_PYTHON_BUILD_DIR}/helitrack)
 target_compile_definitions(helitrack_python PRIVATE HELITRACK_VERSION="${PROJECT_VERSION}")
-target_link_libraries(helitrack_python PRIVATE helitrack helitrack_io helitrack_study helitrack_tune helitrack_warnings)
+target_link_libraries(helitrack_python PRIVATE helitrack helitrack_io helitrack_study helitrack_tune helitrack_identify helitrack_warnings)
 
 file(GLOB HELITRACK_PYTHON_PACKAGE CONFIGURE_DEPENDS ${CMAKE_CURRENT_SOURCE_DIR}/helitrack/*.py)
 set(HELITRACK_PYTHON_PACKAGE_COPIES "")
@@ -65,7 +65,7 @@ if(HELITRACK_BUILD_TESTS)
       HELITRACK_SOURCE_DIR=${PROJECT_SOURCE_DIR}
       HELITRACK_CLI=$<TARGET_FILE:helitrack_cli>
       JUPYTER_PATH=${HELITRACK_JUPYTER_DIR}
-      HELITRACK_PYTEST_MIN_TESTS=63
+      HELITRACK_PYTEST_MIN_TESTS=65
       PYDEVD_DISABLE_FILE_VALIDATION=1)
   # pytest exits 5 when it collects no test: ctest counts any non-zero exit as a failure, so an empty or broken
   # collection never passes silently (and conftest.py fails the session below the expected count).

@@ -14,6 +14,7 @@
 #include "common.hpp"
 #include "control_bindings.hpp"
 #include "helitrack/analysis/analyze.hpp"
+#include "helitrack/identify/identify_run.hpp"
 #include "helitrack/io/config_reader.hpp"
 #include "helitrack/io/results_io.hpp"
 #include "helitrack/io/scenario_flight.hpp"
@@ -680,10 +681,45 @@ void BindAnalyze(py::module_& m) {
       "new temporary folder) and returns its content as a dict, with 'out_dir'.");
 }
 
+// identify: the vehicle's parameters from sensor logs (docs/identification.md).
+void BindIdentify(py::module_& m) {
+  m.def(
+      "identify",
+      [](const std::vector<std::string>& log_dirs, const std::string& vehicle_file, const std::string& scenario_file,
+         py::handle overrides, const std::vector<std::string>& parameters,
+         const std::vector<std::string>& validate_dirs, const std::string& out_dir) {
+        identify::IdentifyRequest request;
+        request.log_dirs = log_dirs;
+        request.vehicle_file = vehicle_file;
+        request.scenario_file = scenario_file;
+        request.overrides = OverridesFrom(overrides);
+        request.parameters = parameters;
+        request.validate_dirs = validate_dirs;
+        request.out_dir = StudyFolder(out_dir, "identify");
+        identify::IdentifyRun run;
+        {
+          py::gil_scoped_release release;
+          run = identify::RunIdentification(request);
+        }
+        py::dict out = JsonToPython(run.document).cast<py::dict>();
+        out["out_dir"] = request.out_dir.string();
+        return out;
+      },
+      py::arg("log_dirs"), py::arg("vehicle_file") = "", py::arg("scenario_file") = "",
+      py::arg("overrides") = py::none(), py::arg("parameters") = std::vector<std::string>{},
+      py::arg("validate_dirs") = std::vector<std::string>{}, py::arg("out_dir") = "",
+      "`helitrack identify` (docs/identification.md): the start vehicle's parameters (vehicle_file, or the\n"
+      "scenario's vehicle; the scenario's plant section gives the model's structure) identified from the sensor\n"
+      "logs (`run --sensor-log` folders), each validated log checked in the time domain. Writes out_dir (empty: a\n"
+      "new temporary folder: identify.json, vehicle.yaml, plant.yaml) and returns identify.json as a dict, with\n"
+      "'out_dir'. Bad input raises ConfigError naming it.");
+}
+
 void BindStudies(py::module_& m) {
   BindCompareAndRobustness(m);
   BindSuiteAndTune(m);
   BindAnalyze(m);
+  BindIdentify(m);
 }
 
 }  // namespace
