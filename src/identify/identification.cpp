@@ -881,7 +881,7 @@ ValidationResult Validate(const VehicleModel& model, const SensorLog& log, const
   for (std::size_t o = 0; o < OutputTable().size(); ++o)
     if (!g.outputs[o].empty()) used.push_back(o);
   for (std::size_t w = 0; w < windows.size(); ++w) {
-    const auto [first, last] = windows[w];
+    const std::size_t first = windows[w].first, last = windows[w].second;  // (clang 14 cannot capture bindings)
     const std::size_t length = last - first + 1;
     // The model's outputs over the window from an initial state and an input deviation: the commands' deviations
     // from the window's start (delayed), plus `shift` on every sample.

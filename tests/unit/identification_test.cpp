@@ -428,6 +428,33 @@ TEST(Identification, TheIdentifiedModelPredictsAFlightItWasNotFittedTo) {
     }
 }
 
+TEST(Identification, TheControllerDependsOnTheMomentPerTiltNotOnlyOnTheRatioTheRollRateDetermines) {
+  // The roll rate's response determines (c_m - T_M z_m) / I_xx. The controller designed on the file needs more
+  // than that ratio: backstepping maps the wanted moment to a tilt through the moment per tilt (c_m - T_M z_m,
+  // eq 13), and the hover trim's tilts come from it. A design vehicle with I_xx and c_m moved together, the ratio
+  // kept, flies the unknown vehicle measurably worse; I_xx moved alone by as much hardly matters. So the lever that
+  // separates them (the tail hub's height, measured) is what makes the identified file usable.
+  const VehicleModel truth = UnknownTruth();
+  const auto fly = [&](const HelicopterParameters& design) {
+    io::Scenario s = io::LoadScenario(Source("config/paper_helix.yaml"),
+                                      {{"plant.actuator_delay_s=0.015",
+                                        "controller.file=controllers/mpc_backstepping_tuned.yaml"}, ""});
+    s.vehicle = truth.vehicle;
+    s.design_vehicle = design;
+    const SimulationResult result = io::FlyScenario(s, SimulateOptions{});
+    EXPECT_FALSE(result.failed) << result.failure_reason;
+    return ComputeMetrics(s.vehicle, s.simulation, result);
+  };
+  HelicopterParameters ratio_kept = truth.vehicle, inertia_only = truth.vehicle;
+  const double lever = -truth.vehicle.WeightN() * truth.vehicle.main_rotor_hub_m[2];
+  ratio_kept.inertia_diag_kgm2[0] *= 1.2;
+  ratio_kept.hub_stiffness_nm_per_rad = 1.2 * (truth.vehicle.hub_stiffness_nm_per_rad + lever) - lever;
+  inertia_only.inertia_diag_kgm2[0] *= 1.2;
+  const RunMetrics on_truth = fly(truth.vehicle), on_ratio = fly(ratio_kept), on_inertia = fly(inertia_only);
+  EXPECT_GT(std::abs(on_ratio.rms_pos_error_m / on_truth.rms_pos_error_m - 1.0), 0.10);
+  EXPECT_LT(std::abs(on_inertia.rms_pos_error_m / on_truth.rms_pos_error_m - 1.0), 0.02);
+}
+
 TEST(IdentifyCli, WritesTheIdentifiedFilesAndRefusesWhatItCannotUse) {
   const test::ScratchDir dir("identify_cli");
   const std::string log_dir = (dir.path() / "log").string();
