@@ -324,7 +324,7 @@ TEST(Identification, RecoversAVehicleThatIsNotTheStartFileFromItsClosedLoopLog) 
 
 TEST(Identification, EachParameterLiesInsideItsNinetyFivePercentBoundOverSeeds) {
 #if defined(HELITRACK_TEST_SANITIZED)
-  const int seeds = 3;  // the instrumented build checks the code; the claim is the release build's 20
+  const int seeds = 1;  // the instrumented build checks the code (the shared seed-1 log); the claim is the release build's 20
 #else
   const int seeds = 20;
 #endif
