@@ -90,7 +90,9 @@ void BindEstimatorSamples(py::module_& m) {
   out.def(py::init<>())
       .def_readwrite("measurement", &EstimatorOutput::measurement,
                      "the Measurement a controller takes (position, ground velocity, Euler angles, body rates)")
-      .def_readwrite("status", &EstimatorOutput::status, "EstimatorStatus");
+      .def_readwrite("status", &EstimatorOutput::status, "EstimatorStatus")
+      .def_readwrite("position_valid", &EstimatorOutput::position_valid,
+                     "false: dead-reckoned past ErrorStateEkfSettings.dead_reckoning_limit_s, not to be flown on");
   DefVector(out, "position_sigma_m", &EstimatorOutput::position_sigma_m, "1-sigma, NED, shape (3,) [m]");
   DefVector(out, "velocity_sigma_mps", &EstimatorOutput::velocity_sigma_mps, "1-sigma, NED, shape (3,) [m/s]");
   DefVector(out, "attitude_sigma_rad", &EstimatorOutput::attitude_sigma_rad,
@@ -131,6 +133,8 @@ void BindEstimators(py::module_& m) {
                      "the filter runs this far behind the newest IMU sample [s]")
       .def_readwrite("compensate_gnss_delay", &ErrorStateEkfSettings::compensate_gnss_delay)
       .def_readwrite("gate_probability", &ErrorStateEkfSettings::gate_probability, "chi-square gate")
+      .def_readwrite("dead_reckoning_limit_s", &ErrorStateEkfSettings::dead_reckoning_limit_s,
+                     "IMU-only time after which the position is reported invalid (inf: never) [s]")
       .def_readwrite("gnss_timeout_s", &ErrorStateEkfSettings::gnss_timeout_s, "[s]")
       .def_readwrite("reset_timeout_s", &ErrorStateEkfSettings::reset_timeout_s, "[s]")
       .def_readwrite("alignment_duration_s", &ErrorStateEkfSettings::alignment_duration_s,

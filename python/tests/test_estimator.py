@@ -109,3 +109,28 @@ def test_the_filter_aligns_only_on_a_fix_that_passes_its_preflight_checks():
     for k in range(1, 20):
         ekf.feed_imu(helitrack.ImuSample(4.0 + 0.005 * k, np.zeros(3), np.array([0.0, 0.0, -G])))
     assert ekf.output().status == helitrack.EstimatorStatus.ok
+
+
+def test_past_its_dead_reckoning_limit_the_position_is_invalid_until_gnss_returns():
+    settings = helitrack.ErrorStateEkfSettings()
+    assert settings.dead_reckoning_limit_s == float("inf")  # the default: no limit
+    settings.dead_reckoning_limit_s = 0.0
+    with pytest.raises(helitrack.ConfigError, match="estimator.dead_reckoning_limit_s"):
+        helitrack.ErrorStateEkf(settings)
+    settings.dead_reckoning_limit_s = 2.0
+    ekf = helitrack.ErrorStateEkf(settings)
+    position = np.array([0.0, 0.0, -2.0])
+    assert feed_at_rest(ekf, position, 5.0).position_valid
+    t0 = ekf.output().measurement.time_s
+    for k in range(1, 3 * 200 + 1):  # 3 s of IMU alone, at rest
+        ekf.feed_imu(helitrack.ImuSample(t0 + k / 200.0, np.zeros(3), np.array([0.0, 0.0, -G])))
+    out = ekf.output()
+    assert out.status == helitrack.EstimatorStatus.dead_reckoning
+    assert not out.position_valid
+    t1 = out.measurement.time_s
+    for k in range(1, 200 + 1):  # GNSS again
+        t = t1 + k / 200.0
+        ekf.feed_imu(helitrack.ImuSample(t, np.zeros(3), np.array([0.0, 0.0, -G])))
+        if k % 20 == 0:
+            ekf.feed_gnss(helitrack.GnssSample(t, position, np.zeros(3)))
+    assert ekf.output().position_valid

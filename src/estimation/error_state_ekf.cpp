@@ -108,6 +108,9 @@ std::optional<std::string> ValidateErrorStateEkfSettings(const ErrorStateEkfSett
   const ScalarRule derived[] = {{"gravity_mps2", s.gravity_mps2, true}, {"imu_period_s", s.imu_period_s, true}};
   if (const auto error = CheckScalars(derived)) return error;
   if (const auto error = CheckScalarFields(s, ErrorStateEkfScalarFields())) return error;
+  // Infinite (the default) is no limit; a finite one must be positive. Not in the scalar list, which asks for finite.
+  if (!(s.dead_reckoning_limit_s > 0.0))
+    return FieldError("dead_reckoning_limit_s", "positive", s.dead_reckoning_limit_s);
   if (s.alignment_duration_s > 60.0) return FieldError("alignment_duration_s", "at most 60 s", s.alignment_duration_s);
   if (!s.imu_position_body_m.allFinite()) return FieldError("imu_position_body_m", "finite", "a non-finite value");
   if (!s.gnss_position_sigma_m.allFinite() || (s.gnss_position_sigma_m.array() < 0.0).any())
@@ -787,6 +790,10 @@ EstimatorStatus ErrorStateEkf::Output(EstimatorOutput* out) const noexcept {
   out->accel_bias_mps2 = x.accel_bias_mps2;
   out->gyro_bias_radps = x.gyro_bias_radps;
   out->gnss_position_innovation_m = last_position_innovation_;
+  // EKF2 stops reporting its horizontal position valid after EKF2_NOAID_TOUT without aiding; so does this filter, at
+  // its horizon's time (the output runs fusion_horizon_s ahead of it on the IMU alone, as the GNSS fused does).
+  out->position_valid = !(status_ == EstimatorStatus::kDeadReckoning &&
+                          filter_time_s_ - last_gnss_position_fused_s_ > settings_.dead_reckoning_limit_s);
   return status_;
 }
 

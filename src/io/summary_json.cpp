@@ -53,6 +53,8 @@ nlohmann::json MetricsToJson(const RunMetrics& m) {
         {"raw_gnss_position_rms_ned_m",
          {e.raw_gnss_position_rms_m.x(), e.raw_gnss_position_rms_m.y(), e.raw_gnss_position_rms_m.z()}},
         {"dead_reckoning_fraction", e.dead_reckoning_fraction},
+        {"failsafe_fraction", e.failsafe_fraction},
+        {"failsafe_engagements", e.failsafe_engagements},
         {"gnss_position_fused", c.gnss_position_fused},
         {"gnss_position_rejected", c.gnss_position_rejected},
         {"gnss_velocity_fused", c.gnss_velocity_fused},
@@ -153,6 +155,8 @@ RunMetrics MetricsFromJson(const nlohmann::json& j) {
     e.attitude_rms_rad = NumberAt(ej, "attitude_rms_rad", w);
     e.raw_gnss_position_rms_m = Vec3At(ej, "raw_gnss_position_rms_ned_m", w);
     e.dead_reckoning_fraction = NumberAt(ej, "dead_reckoning_fraction", w);
+    e.failsafe_fraction = NumberAt(ej, "failsafe_fraction", w);
+    e.failsafe_engagements = CountAt(ej, "failsafe_engagements", w);
     EstimatorCounters& c = e.counters;
     c.gnss_position_fused = CountAt(ej, "gnss_position_fused", w);
     c.gnss_position_rejected = CountAt(ej, "gnss_position_rejected", w);

@@ -109,6 +109,7 @@ void ClosedLoop::Reset() {
   const Vec4 effectiveness = settings_.actuators.effectiveness;
   const RotorInputs applied_trim =
       RotorInputsFromVector(effectiveness.cwiseProduct(RotorInputsAsVector(trim_inputs_)));
+  failsafe_.Reset();
   if (sensing_) {
     // The sensor offsets act on the pad before take-off too (its times are negative): a signal that is non-zero
     // there is a bias the filter aligns with, as a real sensor's would be.
@@ -226,6 +227,8 @@ void ClosedLoop::ControllerSample(double t, const Disturbance& wind) {
     sample.estimate = sensing_->Estimate();
     measurement = sample.estimate.measurement;
     measurement.time_s = t;
+    // No controller flies a position the estimator has declared invalid: the failsafe's hover instead.
+    sample.failsafe = failsafe_.Apply(sample.estimate.position_valid, t, &measurement, &sample.reference);
   } else {
     measurement = MeasureState(state_, wind, t);
   }
@@ -346,6 +349,7 @@ SimulationResult ClosedLoop::TakeResult() {
     out.sensing.counters = sensing_->counters();
     out.sensing.raw_gnss_position_error_sq_sum = sensing_->raw_gnss_error_sq_sum();
     out.sensing.raw_gnss_count = sensing_->raw_gnss_count();
+    out.sensing.failsafe_engagements = failsafe_.engagements();
   }
   out.wall_s = std::chrono::duration<double>(std::chrono::steady_clock::now() - start_).count();
   return out;

@@ -102,6 +102,7 @@ void MetricsAccumulator::Add(const SimulationSample& s) {
                               Eigen::Quaterniond(RotationBodyToNed(est.euler_rad)).conjugate());
     est_attitude_sq_ += d.angle() * d.angle();
     est_dead_reckoning_ += s.estimate.status == EstimatorStatus::kDeadReckoning;
+    est_failsafe_ += s.failsafe;
     ++est_count_;
   }
 }
@@ -174,11 +175,13 @@ RunMetrics MetricsAccumulator::Finish(const SimulationResult& result) const {
       e.velocity_rms_mps = std::sqrt(est_velocity_sq_ / c);
       e.attitude_rms_rad = std::sqrt(est_attitude_sq_ / c);
       e.dead_reckoning_fraction = static_cast<double>(est_dead_reckoning_) / c;
+      e.failsafe_fraction = static_cast<double>(est_failsafe_) / c;
     }
     if (result.sensing.raw_gnss_count > 0)
       e.raw_gnss_position_rms_m =
           (result.sensing.raw_gnss_position_error_sq_sum / static_cast<double>(result.sensing.raw_gnss_count)).cwiseSqrt();
     e.counters = result.sensing.counters;
+    e.failsafe_engagements = result.sensing.failsafe_engagements;
     m.estimation = e;
   }
   return m;

@@ -63,6 +63,12 @@ std::optional<std::string> ValidateEkfWithSensors(const ErrorStateEkfSettings& e
     return FieldError("estimator.fusion_horizon_s",
                       "at least sensors.gnss.latency_s (" + FormatNumber(sensors.gnss.latency_s) + " s)",
                       ekf.fusion_horizon_s);
+  // A limit below the GNSS period would declare the position invalid between two solutions received on time.
+  if (ekf.dead_reckoning_limit_s < 1.0 / sensors.gnss.rate_hz)
+    return FieldError("estimator.dead_reckoning_limit_s",
+                      "at least the GNSS period 1 / sensors.gnss.rate_hz (" + FormatNumber(1.0 / sensors.gnss.rate_hz) +
+                          " s)",
+                      ekf.dead_reckoning_limit_s);
   if (initial_state.velocity_ned_mps.norm() > 0.0)
     return FieldError("initial_state.velocity_ned_mps", "zero: estimator.type ekf aligns at rest",
                       initial_state.velocity_ned_mps.norm());

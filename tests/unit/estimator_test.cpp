@@ -412,6 +412,48 @@ TEST(ErrorStateEkf, RecoversFromATenSecondGnssOutageWithBoundedCovarianceGrowth)
   EXPECT_LT(sigma_after, 2.0 * sigma_before);
 }
 
+// The dead-reckoning limit (estimator.dead_reckoning_limit_s, EKF2's EKF2_NOAID_TOUT): the same 10 s outage with a
+// 3 s limit. The status says dead reckoning from the 1 s timeout; the position is valid until 3 s after the last GNSS
+// position fused and invalid from then to the end of the outage, while the reported sigma keeps growing; the first
+// fused solution after it makes it valid again.
+TEST(ErrorStateEkf, DeclaresThePositionInvalidPastTheDeadReckoningLimitAndRecovers) {
+  constexpr double kLimitS = 3.0, kOutageStartS = 10.0, kOutageS = 10.0;
+  constexpr double kGnssPeriodS = 0.1;  // the rtk receiver's 10 Hz: the last solution before the outage is within it
+  RunOptions o;
+  o.seed = 33;
+  o.duration_s = 25.0;
+  o.sensors.gnss.outage_start_s = kOutageStartS;
+  o.sensors.gnss.outage_duration_s = kOutageS;
+  o.tune_filter = [](ErrorStateEkfSettings* f) { f->dead_reckoning_limit_s = kLimitS; };
+  double first_invalid_s = -1.0, last_invalid_s = -1.0, sigma_first_invalid = 0.0, sigma_last_invalid = 0.0;
+  bool invalid_while_not_dead_reckoning = false;
+  o.observe = [&](ErrorStateEkf& ekf, double) {
+    const double tf = ekf.filter_time_s();
+    EstimatorOutput out;
+    const EstimatorStatus st = ekf.Output(&out);
+    const double sigma = out.position_sigma_m.head<2>().norm();
+    if (!out.position_valid) {
+      if (first_invalid_s < 0.0) {
+        first_invalid_s = tf;
+        sigma_first_invalid = sigma;
+      }
+      last_invalid_s = tf;
+      sigma_last_invalid = sigma;
+      invalid_while_not_dead_reckoning = invalid_while_not_dead_reckoning || st != EstimatorStatus::kDeadReckoning;
+    }
+  };
+  FlyFilter(o, test::AnalyticFlight{});
+  // Invalid once more than the limit has passed since the last fix fused (within one GNSS period before the outage).
+  EXPECT_GT(first_invalid_s, kOutageStartS - kGnssPeriodS + kLimitS);
+  EXPECT_LT(first_invalid_s, kOutageStartS + kLimitS + 0.01);
+  // Valid again once the outage ends (the first solution after it fused at the filter's time of validity).
+  EXPECT_LT(last_invalid_s, kOutageStartS + kOutageS + kGnssPeriodS);
+  EXPECT_GT(last_invalid_s, kOutageStartS + kOutageS - 0.01);
+  EXPECT_FALSE(invalid_while_not_dead_reckoning);
+  // The horizontal sigma keeps growing past the limit: from 3 s to 10 s of dead reckoning at least as t^(1/2) would.
+  EXPECT_GT(sigma_last_invalid, 1.5 * sigma_first_invalid);
+}
+
 // The world and the filter apart: the receiver's noise three times the datasheet's (white, or with a correlation
 // time), the filter assuming the datasheet. Told the receiver's reported accuracy (hAcc, vAcc, sAcc) it weights each
 // solution by it; not told, it weights by the datasheet.

@@ -74,6 +74,17 @@ TEST(SensingScenario, BadInputNamesTheKey) {
                 .find("sensors.gnss.fix_loss_position_sigma_m must be non-negative"),
             std::string::npos);
   EXPECT_EQ(LoadError("sensors.gnss.correlation_time_s=1.5"), "");
+  // The dead-reckoning limit: positive, finite, and no shorter than the GNSS period (0.1 s at the rtk's 10 Hz).
+  EXPECT_EQ(LoadError("estimator.dead_reckoning_limit_s=0"),
+            "estimator.dead_reckoning_limit_s must be positive, got 0 (from --set estimator.dead_reckoning_limit_s)");
+  EXPECT_NE(LoadError("estimator.dead_reckoning_limit_s=-3").find("estimator.dead_reckoning_limit_s must be positive"),
+            std::string::npos);
+  EXPECT_NE(LoadError("estimator.dead_reckoning_limit_s=.inf").find("estimator.dead_reckoning_limit_s must be a finite"),
+            std::string::npos);
+  EXPECT_EQ(LoadError("estimator.dead_reckoning_limit_s=0.05"),
+            "estimator.dead_reckoning_limit_s must be at least the GNSS period 1 / sensors.gnss.rate_hz (0.1 s), got "
+            "0.05 (estimator.dead_reckoning_limit_s: from --set estimator.dead_reckoning_limit_s)");
+  EXPECT_EQ(LoadError("estimator.dead_reckoning_limit_s=0.1"), "");
   // Exit code 2 from the CLI, the key on stderr, nothing written.
   const std::string out = ::testing::TempDir() + "/sensing_bad_rate";
   const test::CommandResult r = test::RunCommand(std::string(HELITRACK_CLI) + " run " + kRtkScenario + " --out " + out +
@@ -88,6 +99,10 @@ TEST(SensingScenario, BadInputNamesTheKey) {
                                                            " --out " + out + " --set sensors.gnss.correlation_time_s=0");
   EXPECT_EQ(correlation.exit_code, 2) << correlation.output;
   EXPECT_NE(correlation.output.find("sensors.gnss.correlation_time_s"), std::string::npos) << correlation.output;
+  const test::CommandResult limit = test::RunCommand(std::string(HELITRACK_CLI) + " run " + kRtkScenario + " --out " +
+                                                     out + " --set estimator.dead_reckoning_limit_s=0.05");
+  EXPECT_EQ(limit.exit_code, 2) << limit.output;
+  EXPECT_NE(limit.output.find("estimator.dead_reckoning_limit_s"), std::string::npos) << limit.output;
 }
 
 // The whole 40 s flights of the RTK scenarios, gust included, with both controllers on the same sensor seed

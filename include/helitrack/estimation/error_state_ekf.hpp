@@ -31,6 +31,7 @@
 // `reset_timeout_s` resets position and velocity to GNSS (EKF2's reset). Start-up: alignment at rest (roll and pitch
 // from the mean specific force, gyro bias from the mean rate, yaw from the heading sensor, position from GNSS).
 #include <array>
+#include <limits>
 #include <optional>
 #include <span>
 #include <string>
@@ -102,6 +103,10 @@ struct ErrorStateEkfSettings {
   bool compensate_gnss_delay = true;   ///< false: fuse GNSS as if valid on arrival (for comparison only)
   double gate_probability = 0.9999;    ///< chi-square gate of every innovation
   double gnss_timeout_s = 1.0;         ///< no GNSS fused for longer: kDeadReckoning [s]
+  /// How long the position may be dead-reckoned on the IMU alone: past this time since the last GNSS position fused,
+  /// the output's position_valid is false until GNSS is fused again (PX4 EKF2's EKF2_NOAID_TOUT, ArduPilot's EKF
+  /// failsafe). Infinite, the default: never declared invalid [s].
+  double dead_reckoning_limit_s = std::numeric_limits<double>::infinity();
   double reset_timeout_s = 2.0;        ///< GNSS rejected for longer: reset position/velocity to it [s]
   double alignment_duration_s = 2.0;   ///< at rest, before the first solution [s]
 };

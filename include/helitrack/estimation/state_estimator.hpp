@@ -98,6 +98,10 @@ struct EstimatorOutput {
   Vec3 accel_bias_mps2 = Vec3::Zero();     ///< estimated
   Vec3 gnss_position_innovation_m = Vec3::Zero();  ///< of the last GNSS solution fused or rejected, NED
   EstimatorStatus status = EstimatorStatus::kAligning;
+  /// false: dead-reckoned past the estimator's limit (ErrorStateEkfSettings::dead_reckoning_limit_s); the position
+  /// and horizontal velocity are not to be flown on, the sigmas above say how far they have drifted. The attitude,
+  /// rates and the baro-aided height stay usable.
+  bool position_valid = true;
 };
 
 /// A state estimator. Every Feed/Output call never allocates and never throws. Measurements may be fed in any

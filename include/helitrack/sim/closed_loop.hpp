@@ -7,7 +7,7 @@
 // One plant step j (time t_j = j h) does, in order:
 //   1. the sensors due at j sample the state (the IMU under the input applied over the step that ended at t_j);
 //   2. when j is a controller sample: the feedback (the estimate, or the true state) and the reference go to the
-//      controller, the sample is logged to the sinks, and the run stops if the state is non-finite or diverged
+//      controller (through the position failsafe while the estimate's position is invalid), the sample is logged to the sinks, and the run stops if the state is non-finite or diverged
 //      (the last sample is logged, not integrated past);
 //   3. the command held since the last sample, plus the actuator injections at t_j, enters the delay line; its
 //      output times the effectiveness is what the servos (or, without servos, the rotor) receive over [t_j, t_j+h];
@@ -25,6 +25,7 @@
 #include "helitrack/control/reference.hpp"
 #include "helitrack/model/helicopter.hpp"
 #include "helitrack/sim/sensing.hpp"
+#include "helitrack/sim/position_failsafe.hpp"
 #include "helitrack/sim/simulation.hpp"
 #include "helitrack/sim/turbulence.hpp"
 
@@ -167,6 +168,7 @@ class ClosedLoop {
   RotorInputs trim_inputs_;
 
   std::optional<SensingLoop> sensing_;
+  PositionFailsafe failsafe_;
   DrydenTurbulence turbulence_;
   Vec3 turbulence_ned_ = Vec3::Zero();
   long next_turbulence_step_ = 0;

@@ -29,6 +29,8 @@ struct EstimationMetrics {
   Vec3 raw_gnss_position_rms_m = Vec3::Zero();  ///< the receiver's solutions against the truth at validity
   EstimatorCounters counters;
   double dead_reckoning_fraction = 0.0;    ///< of controller samples
+  double failsafe_fraction = 0.0;          ///< of controller samples flown by the position failsafe
+  long failsafe_engagements = 0;           ///< times the position failsafe engaged
 };
 
 struct RunMetrics {
@@ -106,7 +108,7 @@ class MetricsAccumulator {
   bool sensing_active_ = false;
   Vec3 est_position_sq_ = Vec3::Zero();
   double est_velocity_sq_ = 0.0, est_attitude_sq_ = 0.0;
-  long est_count_ = 0, est_dead_reckoning_ = 0;
+  long est_count_ = 0, est_dead_reckoning_ = 0, est_failsafe_ = 0;
   std::deque<std::pair<double, Vec3>> est_last_window_;  ///< (time, per-axis position error^2) of the last 10 s
 };
 

@@ -83,6 +83,8 @@ struct SimulationSample {
   Vec3 wind_ned_mps = Vec3::Zero();  ///< total wind velocity (kinematic + through drag)
   /// What the estimator told the controller at this sample (with sensing active; else default).
   EstimatorOutput estimate;
+  /// The position failsafe flew this sample (sim/position_failsafe.hpp): the reference above is its hover.
+  bool failsafe = false;
 };
 
 /// What the sensing loop did over a run (with sensing active).
@@ -91,6 +93,7 @@ struct SensingSummary {
   EstimatorCounters counters;
   Vec3 raw_gnss_position_error_sq_sum = Vec3::Zero();  ///< raw GNSS solutions against the truth at validity [m^2]
   long raw_gnss_count = 0;
+  long failsafe_engagements = 0;  ///< times the position failsafe engaged
 };
 
 struct SimulationResult {

@@ -31,6 +31,8 @@ void ReadEkf(ConfigReader& r, const EstimatorReadContext& context, ErrorStateEkf
   r.Read("fuse_baro", &f->fuse_baro);
   r.Read("compensate_gnss_delay", &f->compensate_gnss_delay);
   r.Read("gate_probability", &f->gate_probability);
+  // Absent: no limit. Given, a finite number (the reader refuses .inf and .nan) checked below.
+  if (r.Has("dead_reckoning_limit_s")) r.Read("dead_reckoning_limit_s", &f->dead_reckoning_limit_s);
   // Its own settings, then against the sensors and the start (messages name every key as the file spells it).
   if (const auto error = ValidateEkfWithSensors(*f, context.sensors.settings, context.initial_state))
     throw ConfigError(*error);
