@@ -13,7 +13,16 @@
 namespace helitrack::io {
 namespace {
 
-std::vector<std::string> SplitCsvLine(const std::string& line) {
+std::string text_of(double x) {
+  std::ostringstream out;
+  out.precision(9);
+  out << x;
+  return out.str();
+}
+
+}  // namespace
+
+std::vector<std::string> SplitCsvFields(const std::string& line) {
   std::vector<std::string> fields;
   std::string field;
   std::istringstream in(line);
@@ -25,15 +34,6 @@ std::vector<std::string> SplitCsvLine(const std::string& line) {
   if (!line.empty() && line.back() == ',') fields.emplace_back();
   return fields;
 }
-
-std::string text_of(double x) {
-  std::ostringstream out;
-  out.precision(9);
-  out << x;
-  return out.str();
-}
-
-}  // namespace
 
 PathSamples ReadPathCsv(const std::string& file) {
   // A device, a FIFO or a huge file would read without end or fill the memory: refused before reading.
@@ -55,7 +55,7 @@ PathSamples ReadPathCsv(const std::string& file) {
   while (std::getline(in, line)) {
     ++line_number;
     if (line.find_first_not_of(" \t\r") == std::string::npos || line[line.find_first_not_of(" \t")] == '#') continue;
-    const std::vector<std::string> fields = SplitCsvLine(line);
+    const std::vector<std::string> fields = SplitCsvFields(line);
     const std::string where = file + " line " + std::to_string(line_number);
     if (header.empty()) {
       header = fields;

@@ -10,6 +10,7 @@
 
 #include "helitrack/io/config_reader.hpp"
 #include "helitrack/io/message_value.hpp"
+#include "helitrack/io/path_csv.hpp"
 #include "helitrack/io/results_io.hpp"
 
 namespace helitrack::io {
@@ -57,19 +58,6 @@ void WriteTable(const fs::path& file, const std::vector<std::string>& header,
   });
 }
 
-std::vector<std::string> SplitFields(const std::string& line) {
-  std::vector<std::string> fields;
-  std::string field;
-  std::istringstream in(line);
-  while (std::getline(in, field, ',')) {
-    const auto first = field.find_first_not_of(" \t\r");
-    const auto last = field.find_last_not_of(" \t\r");
-    fields.push_back(first == std::string::npos ? std::string() : field.substr(first, last - first + 1));
-  }
-  if (!line.empty() && line.back() == ',') fields.emplace_back();
-  return fields;
-}
-
 /// A CSV of numbers: the columns by name, each a vector of rows.
 struct Table {
   std::vector<std::string> names;
@@ -99,7 +87,7 @@ Table ReadTable(const fs::path& file, const std::vector<std::string>& required, 
   while (std::getline(in, line)) {
     ++line_number;
     if (line.find_first_not_of(" \t\r") == std::string::npos || line[line.find_first_not_of(" \t")] == '#') continue;
-    const std::vector<std::string> fields = SplitFields(line);
+    const std::vector<std::string> fields = SplitCsvFields(line);
     const std::string where = name + " line " + std::to_string(line_number);
     if (table.names.empty()) {
       for (std::size_t c = 0; c < fields.size(); ++c) {

@@ -21,13 +21,6 @@
 
 // Under AddressSanitizer the plant integration runs many times slower; the closed-loop sweeps then simulate every
 // kSanitizerStride-th of the same seeded initial states, so the suite stays fast. Release runs all of them.
-#if defined(__SANITIZE_ADDRESS__)
-#define HELITRACK_TEST_SANITIZED 1
-#elif defined(__has_feature)
-#if __has_feature(address_sanitizer)
-#define HELITRACK_TEST_SANITIZED 1
-#endif
-#endif
 
 namespace helitrack {
 namespace {

@@ -28,13 +28,6 @@
 #include "helitrack/sim/sensor_log.hpp"
 #include "test_util.hpp"
 
-#if defined(__SANITIZE_ADDRESS__)
-#define HELITRACK_TEST_SANITIZED 1
-#elif defined(__has_feature)
-#if __has_feature(address_sanitizer)
-#define HELITRACK_TEST_SANITIZED 1
-#endif
-#endif
 
 namespace helitrack::identify {
 namespace {
@@ -68,6 +61,19 @@ VehicleModel XcellStart() {
   VehicleModel m;
   m.vehicle = io::LoadVehicleFile(Source("config/vehicles/xcell60.yaml"));
   return m;
+}
+
+// The paper's scenario flown on the unknown vehicle (its 15 ms delay included) by the tuned MPC + backstepping
+// designed on `design`.
+RunMetrics FlyPaperHelixOnTheUnknownVehicle(const HelicopterParameters& design) {
+  io::Scenario s = io::LoadScenario(
+      Source("config/paper_helix.yaml"),
+      {{"plant.actuator_delay_s=0.015", "controller.file=controllers/mpc_backstepping_tuned.yaml"}, ""});
+  s.vehicle = UnknownTruth().vehicle;
+  s.design_vehicle = design;
+  const SimulationResult result = io::FlyScenario(s, SimulateOptions{});
+  EXPECT_FALSE(result.failed) << result.failure_reason;
+  return ComputeMetrics(s.vehicle, s.simulation, result);
 }
 
 const SensorLog& ChirpLog(int seed) {
@@ -384,18 +390,8 @@ TEST(Identification, TheControllerDesignedOnTheIdentifiedFileFliesTheTruthAsTheO
   // last-10-s error moves by half with the 0.05 % mass error of the estimate; docs/identification.md.)
   const IdentificationResult r = Identify({ChirpLog(1)}, XcellStart());
   const VehicleModel truth = UnknownTruth();
-  const auto fly = [&](const HelicopterParameters& design) {
-    io::Scenario s = io::LoadScenario(Source("config/paper_helix.yaml"),
-                                      {{"plant.actuator_delay_s=0.015",
-                                        "controller.file=controllers/mpc_backstepping_tuned.yaml"}, ""});
-    s.vehicle = truth.vehicle;
-    s.design_vehicle = design;
-    const SimulationResult result = io::FlyScenario(s, SimulateOptions{});
-    EXPECT_FALSE(result.failed) << result.failure_reason;
-    return ComputeMetrics(s.vehicle, s.simulation, result);
-  };
-  const RunMetrics on_truth = fly(truth.vehicle), on_identified = fly(r.model.vehicle),
-                   on_start = fly(XcellStart().vehicle);
+  const RunMetrics on_truth = FlyPaperHelixOnTheUnknownVehicle(truth.vehicle), on_identified = FlyPaperHelixOnTheUnknownVehicle(r.model.vehicle),
+                   on_start = FlyPaperHelixOnTheUnknownVehicle(XcellStart().vehicle);
   EXPECT_NEAR(on_identified.rms_pos_error_last10s_m, on_truth.rms_pos_error_last10s_m,
               0.10 * on_truth.rms_pos_error_last10s_m);
   ASSERT_TRUE(on_truth.max_pos_error_after_gust_m && on_identified.max_pos_error_after_gust_m);
@@ -435,22 +431,12 @@ TEST(Identification, TheControllerDependsOnTheMomentPerTiltNotOnlyOnTheRatioTheR
   // kept, flies the unknown vehicle measurably worse; I_xx moved alone by as much hardly matters. So the lever that
   // separates them (the tail hub's height, measured) is what makes the identified file usable.
   const VehicleModel truth = UnknownTruth();
-  const auto fly = [&](const HelicopterParameters& design) {
-    io::Scenario s = io::LoadScenario(Source("config/paper_helix.yaml"),
-                                      {{"plant.actuator_delay_s=0.015",
-                                        "controller.file=controllers/mpc_backstepping_tuned.yaml"}, ""});
-    s.vehicle = truth.vehicle;
-    s.design_vehicle = design;
-    const SimulationResult result = io::FlyScenario(s, SimulateOptions{});
-    EXPECT_FALSE(result.failed) << result.failure_reason;
-    return ComputeMetrics(s.vehicle, s.simulation, result);
-  };
   HelicopterParameters ratio_kept = truth.vehicle, inertia_only = truth.vehicle;
   const double lever = -truth.vehicle.WeightN() * truth.vehicle.main_rotor_hub_m[2];
   ratio_kept.inertia_diag_kgm2[0] *= 1.2;
   ratio_kept.hub_stiffness_nm_per_rad = 1.2 * (truth.vehicle.hub_stiffness_nm_per_rad + lever) - lever;
   inertia_only.inertia_diag_kgm2[0] *= 1.2;
-  const RunMetrics on_truth = fly(truth.vehicle), on_ratio = fly(ratio_kept), on_inertia = fly(inertia_only);
+  const RunMetrics on_truth = FlyPaperHelixOnTheUnknownVehicle(truth.vehicle), on_ratio = FlyPaperHelixOnTheUnknownVehicle(ratio_kept), on_inertia = FlyPaperHelixOnTheUnknownVehicle(inertia_only);
   EXPECT_GT(std::abs(on_ratio.rms_pos_error_m / on_truth.rms_pos_error_m - 1.0), 0.10);
   EXPECT_LT(std::abs(on_inertia.rms_pos_error_m / on_truth.rms_pos_error_m - 1.0), 0.02);
 }

@@ -14,6 +14,16 @@
 
 #include "helitrack/math/types.hpp"
 
+// HELITRACK_TEST_SANITIZED: defined in an AddressSanitizer build (GCC's macro, Clang's feature test), where the
+// plant integration runs many times slower and long sweeps test fewer cases.
+#if defined(__SANITIZE_ADDRESS__)
+#define HELITRACK_TEST_SANITIZED 1
+#elif defined(__has_feature)
+#if __has_feature(address_sanitizer)
+#define HELITRACK_TEST_SANITIZED 1
+#endif
+#endif
+
 namespace helitrack::test {
 
 /// Central-difference step and tolerance scale: truncation O(h^2) balances rounding O(eps/h) at h ~ eps^(1/3).

@@ -4,6 +4,7 @@
 // apart and within +-kMaxPathTimeS, every value finite, at least 4 rows (the natural septic spline needs them).
 #include <cstdint>
 #include <string>
+#include <vector>
 
 #include "helitrack/control/trajectories/sampled_path.hpp"
 
@@ -21,6 +22,10 @@ inline constexpr double kMinPathRowIntervalS = 1e-4;
 /// The largest |time| of a row [s]: about 11.6 days. A log stamped with its clock's epoch (1.7e9 s) is shifted to
 /// start near 0 first; farther times leave the spline's knots without the resolution of kMinPathRowIntervalS.
 inline constexpr double kMaxPathTimeS = 1e6;
+
+/// One line of a CSV file as its fields, each trimmed of blanks (a trailing comma is one more, empty, field). The
+/// strict CSV readers (this one, the sensor log's) split with it.
+std::vector<std::string> SplitCsvFields(const std::string& line);
 
 /// Reads and checks the file (a regular file of at most kMaxPathFileBytes). Throws ConfigError naming the file, the line and the column of the first problem.
 PathSamples ReadPathCsv(const std::string& file);
