@@ -156,7 +156,12 @@ int RunCli(int argc, char** argv) {
   robustness_cmd
       ->add_option("--scale", robustness.study.scales,
                    "KEY=LOW:HIGH: multiply the setting (each element of a list) by a uniform factor (repeatable)")
-      ->required()
+      ->expected(1)
+      ->multi_option_policy(CLI::MultiOptionPolicy::TakeAll);
+  robustness_cmd
+      ->add_option("--draw", robustness.study.draws,
+                   "KEY=LOW:HIGH: set the number setting to a uniform value from [LOW, HIGH), e.g. "
+                   "wind.gust.azimuth_rad=0:6.283185307179586 (repeatable; drawn after the --scale factors)")
       ->expected(1)
       ->multi_option_policy(CLI::MultiOptionPolicy::TakeAll);
   robustness_cmd->add_option("--samples", robustness.study.samples, "Number of samples")->capture_default_str();
@@ -218,7 +223,9 @@ int RunCli(int argc, char** argv) {
   tune_cmd->add_option("--reference", tune.study.reference_file,
                        "Controller the objective is normalised by (default: the base controller)");
   tune_cmd->add_option("--scale", tune.study.scales, "Model error per sample, KEY=LOW:HIGH, as robustness --scale (repeatable)");
-  tune_cmd->add_option("--samples", tune.study.samples, "Monte Carlo samples per scenario (default: 4 with --scale, else 1)")
+  tune_cmd->add_option("--draw", tune.study.draws,
+                       "A setting drawn per sample from [LOW, HIGH), KEY=LOW:HIGH, as robustness --draw (repeatable)");
+  tune_cmd->add_option("--samples", tune.study.samples, "Monte Carlo samples per scenario (default: 4 with --scale or --draw, else 1)")
       ->check(kPositiveNumber);
   tune_cmd->add_option("--budget", tune.study.budget, "Objective evaluations in all (each flies every scenario and sample)")
       ->capture_default_str();

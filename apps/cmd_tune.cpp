@@ -93,6 +93,7 @@ int RunTune(const TuneCliOptions& o) {
   for (const std::string& f : o.study.scenario_files) command += " " + f;
   if (!o.study.reference_file.empty()) command += " --reference " + o.study.reference_file;
   for (const std::string& k : o.study.scales) command += " --scale " + k;
+  for (const std::string& k : o.study.draws) command += " --draw " + k;
   command += fmt::format(" --samples {} --budget {} --seed {}", plan.settings.samples, o.study.budget, o.study.seed);
   for (const std::string& w : o.weights) command += " --weight " + w;
   for (const std::string& v : o.study.overrides) command += " --set " + v;

@@ -4,8 +4,8 @@
 Usage: /usr/bin/python3 tools/plot_robustness.py RESULTS_DIR
   (RESULTS_DIR holds robustness.csv and robustness.json). Writes robustness_cdf (the empirical distribution of the
   rms position error over the last 10 s and of the peak error after the gust, one curve per controller; failed
-  flights count as infinite) and robustness_scatter (each metric against each scaled factor: one row of panels per
-  `*_factor` column of robustness.csv, one column per metric) as PNG and PDF into RESULTS_DIR. Needs Debian's
+  flights count as infinite) and robustness_scatter (each metric against each scaled factor and drawn value: one row
+  of panels per `*_factor` or `*_drawn` column of robustness.csv, one column per metric) as PNG and PDF into RESULTS_DIR. Needs Debian's
   python3-matplotlib.
 """
 import csv
@@ -53,7 +53,8 @@ def log_ticks(axis, values):
 
 
 def load(out_dir):
-    """The study of RESULTS_DIR: (robustness.json, {controller: [csv rows]}, the `*_factor` columns); exits naming
+    """The study of RESULTS_DIR: (robustness.json, {controller: [csv rows]}, the `*_factor` and `*_drawn` (--draw)
+    columns); exits naming
     the file when one is missing or empty."""
     csv_path, json_path = os.path.join(out_dir, "robustness.csv"), os.path.join(out_dir, "robustness.json")
     for path in (csv_path, json_path):
@@ -66,7 +67,7 @@ def load(out_dir):
         reader = csv.DictReader(f)
         if not reader.fieldnames:
             sys.exit(f"plot_robustness.py: {csv_path} is empty")
-        factor_columns = [c for c in reader.fieldnames if c.endswith("_factor")]
+        factor_columns = [c for c in reader.fieldnames if c.endswith(("_factor", "_drawn"))]
         for row in reader:
             rows.setdefault(row["controller"], []).append(row)
     return study, rows, factor_columns

@@ -518,11 +518,13 @@ void BindCompareAndRobustness(py::module_& m) {
       "robustness",
       [](const std::string& scenario_file, const std::vector<std::string>& scales, int samples,
          unsigned long long seed, const std::vector<std::string>& controller_files, py::handle overrides,
-         const std::string& out_dir, int jobs, bool timeseries, bool allow_large_work) {
+         const std::string& out_dir, int jobs, bool timeseries, bool allow_large_work,
+         const std::vector<std::string>& draws) {
         if (samples < 1) throw io::ConfigError("samples must be >= 1, got " + std::to_string(samples));
         study::RobustnessSettings settings;
         settings.scenario_file = scenario_file;
         settings.scales = scales;
+        settings.draws = draws;
         settings.samples = samples;
         settings.seed = seed;
         settings.controller_files = controller_files;
@@ -548,8 +550,9 @@ void BindCompareAndRobustness(py::module_& m) {
       py::arg("scenario_file"), py::arg("scales"), py::arg("samples") = 20, py::arg("seed") = 1,
       py::arg("controller_files") = std::vector<std::string>{}, py::arg("overrides") = py::none(),
       py::arg("out_dir") = "", py::arg("jobs") = 0, py::arg("timeseries") = false, py::arg("allow_large_work") = false,
+      py::arg("draws") = std::vector<std::string>{},
       "`helitrack robustness`: seeded Monte Carlo of model error (docs/robustness.md). scales: [\"KEY=LOW:HIGH\"],\n"
-      "factors drawn per sample; every controller on the same samples, designed for the nominal vehicle; `jobs`\n"
+      "factors drawn per sample; draws: [\"KEY=LOW:HIGH\"], values drawn per sample (--draw); every controller on the same samples, designed for the nominal vehicle; `jobs`\n"
       "threads, the GIL released. Writes out_dir (empty: a new temporary folder) as the CLI does and returns\n"
       "{'summary': robustness.json, 'csv': robustness.csv, 'out_dir', 'any_failed'}.");
 
@@ -597,13 +600,14 @@ void BindSuiteAndTune(py::module_& m) {
          const std::vector<std::string>& scenario_files, const std::string& reference_file,
          const std::vector<std::string>& scales, int samples, int budget, unsigned long long seed,
          const std::vector<std::string>& weights, py::handle overrides, const std::string& out_dir, int jobs,
-         bool allow_large_work) {
+         bool allow_large_work, const std::vector<std::string>& draws) {
         tune::TuneSettings settings;
         settings.controller_file = controller_file;
         settings.reference_file = reference_file;
         settings.search = search;
         settings.scenario_files = scenario_files;
         settings.scales = scales;
+        settings.draws = draws;
         settings.samples = samples;
         settings.budget = budget;
         settings.seed = seed;
@@ -631,6 +635,7 @@ void BindSuiteAndTune(py::module_& m) {
       py::arg("scales") = std::vector<std::string>{}, py::arg("samples") = 0, py::arg("budget") = 100,
       py::arg("seed") = 1, py::arg("weights") = std::vector<std::string>{}, py::arg("overrides") = py::none(),
       py::arg("out_dir") = "", py::arg("jobs") = 0, py::arg("allow_large_work") = false,
+      py::arg("draws") = std::vector<std::string>{},
       "`helitrack tune` (docs/tuning.md): searches the controller file's settings (search: [\"KEY=LOW:HIGH[:log]\"])\n"
       "with NLopt (CRS2-LM, then BOBYQA) for the lowest robust objective over the training scenarios and samples;\n"
       "`jobs` threads, the GIL released. Writes out_dir (empty: a new temporary folder) as the CLI does\n"

@@ -2,11 +2,15 @@
 
 #include <fmt/format.h>
 
+#include <algorithm>
+#include <cmath>
 #include <filesystem>
+#include <iterator>
 #include <optional>
 #include <variant>
 
 #include "helitrack/io/config_reader.hpp"
+#include "helitrack/io/range_option.hpp"
 #include "helitrack/io/vehicle_io.hpp"
 #include "helitrack/math/validation.hpp"
 
@@ -172,6 +176,71 @@ void ReadState(ConfigReader r, PlantState* s) {
   r.Finish();
 }
 
+// The gust's two forms (docs/conventions.md, "Gust direction"): the vector velocity_ned_mps, or speed_mps and
+// azimuth_rad with an optional elevation_rad (0: horizontal). Exactly one form; absent both, the default vector.
+const char* const kGustDirectionKeys[] = {"speed_mps", "azimuth_rad", "elevation_rad"};
+
+void ReadGustVelocity(ConfigReader* gr, Vec3* velocity_ned_mps) {
+  std::string direction_keys;
+  for (const char* key : kGustDirectionKeys)
+    if (gr->Has(key)) direction_keys += (direction_keys.empty() ? "" : " and ") + gr->Path(key);
+  if (direction_keys.empty()) {
+    gr->Read("velocity_ned_mps", velocity_ned_mps);
+    return;
+  }
+  if (gr->Has("velocity_ned_mps"))
+    throw ConfigError(gr->Path("velocity_ned_mps") + " and " + direction_keys +
+                      ": give the gust one way, as a vector or by speed and direction, not both");
+  for (const char* key : {"speed_mps", "azimuth_rad"})
+    if (!gr->Has(key))
+      throw ConfigError(gr->Path(key) + " is missing: a gust by direction needs " + gr->Path("speed_mps") + " and " +
+                        gr->Path("azimuth_rad") + " (" + gr->Path("elevation_rad") + " is optional, 0), given " +
+                        direction_keys);
+  GustDirection direction;
+  gr->Read("speed_mps", &direction.speed_mps);
+  gr->Read("azimuth_rad", &direction.azimuth_rad);
+  gr->Read("elevation_rad", &direction.elevation_rad);
+  if (!(std::isfinite(direction.speed_mps) && direction.speed_mps >= 0.0))
+    throw ConfigError(FieldError(gr->Path("speed_mps"), "non-negative and finite", direction.speed_mps));
+  if (!std::isfinite(direction.azimuth_rad))
+    throw ConfigError(FieldError(gr->Path("azimuth_rad"), "finite", direction.azimuth_rad));
+  if (!(std::abs(direction.elevation_rad) <= 0.5 * kPi))
+    throw ConfigError(FieldError(gr->Path("elevation_rad"), "within [-pi/2, pi/2]", direction.elevation_rad));
+  *velocity_ned_mps = GustVelocityOf(direction);
+}
+
+// An override of one gust form replaces the other form already there (the file's, or an earlier override's): a
+// direction key over a vector first turns the vector into its (speed, azimuth, elevation), so that
+// `--set wind.gust.azimuth_rad=X` (or a study's --draw of it) turns the scenario's gust to azimuth X keeping its
+// speed and elevation; velocity_ned_mps over a direction drops the direction's keys.
+void ReplaceOtherGustForm(YAML::Node root, const std::string& key) {
+  static const std::string kGust = "wind.gust.";
+  if (key.rfind(kGust, 0) != 0) return;
+  const std::string field = key.substr(kGust.size());
+  const bool direction_key =
+      std::any_of(std::begin(kGustDirectionKeys), std::end(kGustDirectionKeys), [&](const char* k) { return field == k; });
+  if (!direction_key && field != "velocity_ned_mps") return;
+  if (!root.IsMap() || !root["wind"].IsMap() || !root["wind"]["gust"].IsMap()) return;
+  YAML::Node gust = root["wind"]["gust"];
+  if (field == "velocity_ned_mps") {
+    for (const char* k : kGustDirectionKeys) gust.remove(k);
+    return;
+  }
+  const YAML::Node vector = gust["velocity_ned_mps"];
+  if (!vector || !vector.IsSequence() || vector.size() != 3) return;  // the reader names what is wrong with it
+  Vec3 v;
+  for (int i = 0; i < 3; ++i) {
+    const std::optional<double> element = vector[i].IsScalar() ? FiniteNumberIn(vector[i].Scalar()) : std::nullopt;
+    if (!element) return;
+    v[i] = *element;
+  }
+  const GustDirection d = GustDirectionOf(v);
+  gust.remove("velocity_ned_mps");
+  gust["speed_mps"] = FormatExactNumber(d.speed_mps);
+  gust["azimuth_rad"] = FormatExactNumber(d.azimuth_rad);
+  gust["elevation_rad"] = FormatExactNumber(d.elevation_rad);
+}
+
 // The controller section replaced by a file an option names (`source`): the section's places go with it.
 void ReplaceControllerOrigins(const std::string& source, SettingOrigins* origins) {
   origins->ReplaceByOption("controller", source);
@@ -216,6 +285,7 @@ Scenario LoadScenarioFromRoot(YAML::Node root, const std::string& path, const fs
   }
   for (const auto& [key, value] : assignments) {
     if (key == "controller.file") continue;
+    ReplaceOtherGustForm(root, key);
     ApplyOverride(root, key, value);
     origins->ReplaceByOption(key, "from --set " + key);
   }
@@ -278,7 +348,7 @@ Scenario LoadScenarioFromRoot(YAML::Node root, const std::string& path, const fs
     ConfigReader wr = r.Child("wind");
     ConfigReader gr = wr.Child("gust");
     gr.Read("enabled", &sc.simulation.gust.enabled);
-    gr.Read("velocity_ned_mps", &sc.simulation.gust.velocity_ned_mps);
+    ReadGustVelocity(&gr, &sc.simulation.gust.velocity_ned_mps);
     gr.Read("onset_s", &sc.simulation.gust.onset_s);
     gr.ReadEnum("entry", &sc.simulation.gust.entry, kWindEntries);
     gr.Finish();

@@ -58,6 +58,21 @@ std::optional<std::string> ValidateSimulationSettings(const SimulationSettings& 
   return std::nullopt;
 }
 
+Vec3 GustVelocityOf(const GustDirection& g) {
+  const double horizontal = g.speed_mps * std::cos(g.elevation_rad);
+  return Vec3(horizontal * std::cos(g.azimuth_rad), horizontal * std::sin(g.azimuth_rad),
+              -g.speed_mps * std::sin(g.elevation_rad));
+}
+
+GustDirection GustDirectionOf(const Vec3& v) {
+  GustDirection g;
+  g.speed_mps = v.norm();
+  const double horizontal = std::hypot(v.x(), v.y());
+  g.azimuth_rad = horizontal > 0.0 ? std::atan2(v.y(), v.x()) : 0.0;
+  g.elevation_rad = g.speed_mps > 0.0 ? std::atan2(-v.z(), horizontal) : 0.0;
+  return g;
+}
+
 Disturbance WindAt(const SimulationSettings& s, double time_s) {
   Disturbance d;
   d.force_ned_n = s.external_force_ned_n;

@@ -34,27 +34,57 @@ ScaledSetting ParseScale(const std::string& text) {
   return s;
 }
 
-// The resolved value at a dotted path, which must be a number or an array of numbers.
-nlohmann::json Lookup(const nlohmann::json& resolved, const std::string& key) {
+// The resolved value at a dotted path, which must be a number or (`lists`) an array of numbers; messages name
+// `option` (--scale, --draw).
+nlohmann::json Lookup(const nlohmann::json& resolved, const std::string& key, const std::string& option = "--scale",
+                      bool lists = true) {
   const nlohmann::json* node = &resolved;
   std::stringstream path(key);
   std::string part;
   while (std::getline(path, part, '.')) {
-    if (!node->is_object() || !node->contains(part)) throw io::ConfigError("--scale " + key + ": no such setting");
+    if (!node->is_object() || !node->contains(part)) throw io::ConfigError(option + " " + key + ": no such setting");
     node = &(*node)[part];
   }
   const bool numeric_array =
-      node->is_array() && !node->empty() &&
+      lists && node->is_array() && !node->empty() &&
       std::all_of(node->begin(), node->end(), [](const nlohmann::json& v) { return v.is_number(); });
   if (!node->is_number() && !numeric_array) {
-    throw io::ConfigError("--scale " + key + ": not a number or a list of numbers (got " + node->dump() + ")");
+    throw io::ConfigError(option + " " + key + (lists ? ": not a number or a list of numbers" : ": not a number") +
+                          " (got " + node->dump() + ")");
   }
   return *node;
 }
 
+// A --draw option, checked against the scenario: the key is a real-number setting the scenario accepts a value of
+// the range for (LOW, HIGH or the middle, after the study's overrides; a gust direction key over a vector gust is
+// one, docs/conventions.md). A range only partly physical is the redraws' business; one with none of the three
+// accepted is refused with the scenario's reason (an unknown key, a text setting, no physical value).
+DrawnSetting ParseDraw(const std::string& text, const RobustnessSettings& o) {
+  const io::RangeOption range =
+      io::ParseRangeOption(text, io::RangeOptionRules{"--draw", "wind.gust.azimuth_rad=0:6.283185307179586"});
+  DrawnSetting d{range.key, range.low, range.high};
+  std::optional<std::string> first_error;
+  for (const double value : {d.low, d.high, 0.5 * (d.low + d.high)}) {
+    std::vector<std::string> overrides = o.overrides;
+    overrides.push_back(d.key + "=" + io::FormatExactNumber(value));
+    try {
+      const io::Scenario accepted = io::LoadScenario(o.scenario_file, {overrides, ""});
+      if (Lookup(accepted.resolved, d.key, "--draw", false).is_number_integer())
+        throw io::ConfigError("--draw " + d.key + ": a whole-number setting (--draw draws real numbers)");
+      return d;
+    } catch (const io::ConfigError& e) {
+      const std::string message = e.what();
+      if (message.rfind("--draw ", 0) == 0) throw;
+      if (!first_error) first_error = message;
+    }
+  }
+  throw io::ConfigError("--draw " + d.key + ": " + *first_error);
+}
 
-// Draws every factor of one sample from `rng`, in the order of the --scale options, element after element.
-void DrawFactors(const std::vector<ScaledSetting>& scales, std::mt19937_64& rng, RobustnessSample* sample) {
+// Draws every factor of one sample from `rng`, in the order of the --scale options, element after element, then
+// every --draw value in the order of those options. A fixed range (LOW == HIGH) draws nothing from `rng`.
+void DrawFactors(const std::vector<ScaledSetting>& scales, const std::vector<DrawnSetting>& draws,
+                 std::mt19937_64& rng, RobustnessSample* sample) {
   sample->factors.clear();
   for (const ScaledSetting& s : scales) {
     std::uniform_real_distribution<double> factor(s.low, s.high);
@@ -62,10 +92,15 @@ void DrawFactors(const std::vector<ScaledSetting>& scales, std::mt19937_64& rng,
     for (std::size_t i = 0; i < s.Size(); ++i) drawn.push_back(s.low == s.high ? s.low : factor(rng));
     sample->factors.push_back(std::move(drawn));
   }
+  sample->drawn.clear();
+  for (const DrawnSetting& d : draws) {
+    std::uniform_real_distribution<double> value(d.low, d.high);
+    sample->drawn.push_back(d.low == d.high ? d.low : value(rng));
+  }
 }
 
-void MakeOverrides(const std::vector<ScaledSetting>& scales, const std::vector<std::string>& base,
-                   RobustnessSample* sample) {
+void MakeOverrides(const std::vector<ScaledSetting>& scales, const std::vector<DrawnSetting>& draws,
+                   const std::vector<std::string>& base, RobustnessSample* sample) {
   sample->overrides = base;
   for (std::size_t j = 0; j < scales.size(); ++j) {
     const ScaledSetting& s = scales[j];
@@ -82,6 +117,8 @@ void MakeOverrides(const std::vector<ScaledSetting>& scales, const std::vector<s
     }
     sample->overrides.push_back(s.key + "=" + value);
   }
+  for (std::size_t j = 0; j < draws.size(); ++j)
+    sample->overrides.push_back(draws[j].key + "=" + io::FormatExactNumber(sample->drawn[j]));
 }
 
 // The sample's own generator for redraws: a function of the study seed and the sample index alone.
@@ -156,7 +193,8 @@ void CheckRobustnessWork(const RobustnessSettings& settings, const std::string& 
 
 RobustnessPlan RobustnessPlan::Prepare(const RobustnessSettings& o, int jobs) {
   if (o.samples < 1) throw io::ConfigError("--samples must be >= 1, got " + std::to_string(o.samples));
-  if (o.scales.empty()) throw io::ConfigError("--scale: give at least one KEY=LOW:HIGH");
+  if (o.scales.empty() && o.draws.empty())
+    throw io::ConfigError("--scale: give at least one KEY=LOW:HIGH (or a --draw KEY=LOW:HIGH)");
   RobustnessPlan plan;
   plan.settings = o;
   // Resolve everything first: bad input is reported before anything is flown or written.
@@ -171,6 +209,17 @@ RobustnessPlan RobustnessPlan::Prepare(const RobustnessSettings& o, int jobs) {
     s.nominal = Lookup(nominal.resolved, s.key);
     random = random || s.low != s.high;
     plan.scales.push_back(std::move(s));
+  }
+  for (const std::string& text : o.draws) {
+    DrawnSetting d = ParseDraw(text, o);
+    if (!seen.insert(d.key).second) {
+      const bool scaled = std::any_of(plan.scales.begin(), plan.scales.end(),
+                                      [&](const ScaledSetting& s) { return s.key == d.key; });
+      throw io::ConfigError("--draw " + d.key + (scaled ? ": also given to --scale (a setting is scaled or drawn, not both)"
+                                                        : ": given twice"));
+    }
+    random = random || d.low != d.high;
+    plan.draws.push_back(std::move(d));
   }
   std::vector<std::string> controller_files = o.controller_files;
   if (controller_files.empty()) controller_files.push_back("");  // the scenario's own controller
@@ -197,7 +246,7 @@ RobustnessPlan RobustnessPlan::Prepare(const RobustnessSettings& o, int jobs) {
   // are the first samples of a longer one with the same seed).
   std::mt19937_64 rng(o.seed);
   plan.samples.resize(static_cast<std::size_t>(o.samples));
-  for (RobustnessSample& sample : plan.samples) DrawFactors(plan.scales, rng, &sample);
+  for (RobustnessSample& sample : plan.samples) DrawFactors(plan.scales, plan.draws, rng, &sample);
   // A sample is physical when the scenario accepts it with every controller. One that is not is redrawn from its own
   // stream (seed, index) until it is: the samples stay uniform over the physical part of the ranges, and each is
   // still a function of the seed and its index alone.
@@ -206,7 +255,7 @@ RobustnessPlan RobustnessPlan::Prepare(const RobustnessSettings& o, int jobs) {
     RobustnessSample& sample = plan.samples[k];
     std::optional<std::mt19937_64> own;
     for (;;) {
-      MakeOverrides(plan.scales, base_overrides, &sample);
+      MakeOverrides(plan.scales, plan.draws, base_overrides, &sample);
       std::optional<std::string> rejection;
       for (const StudyController& c : plan.controllers) {
         try {
@@ -219,13 +268,14 @@ RobustnessPlan RobustnessPlan::Prepare(const RobustnessSettings& o, int jobs) {
       if (!rejection) return;
       if (sample.redraws == 0) sample.rejected_reason = *rejection;
       if (!random || sample.redraws >= kMaxRedraws) {
-        refused[k] = random ? fmt::format("--scale: sample {} is not physical in {} draws (last: {})", k,
+        refused[k] = random ? fmt::format("{}: sample {} is not physical in {} draws (last: {})",
+                                          o.scales.empty() ? "--draw" : "--scale", k,
                                           sample.redraws + 1, *rejection)
                             : *rejection;
         return;
       }
       if (!own) own = SampleStream(o.seed, k);
-      DrawFactors(plan.scales, *own, &sample);
+      DrawFactors(plan.scales, plan.draws, *own, &sample);
       ++sample.redraws;
     }
   });
@@ -257,7 +307,7 @@ nlohmann::json RobustnessPlan::Identity() const {
     const std::string bytes((std::istreambuf_iterator<char>(in)), std::istreambuf_iterator<char>());
     inputs[file] = in ? ContentHash(bytes) : std::string("unreadable");
   }
-  return {{"version", StudyVersion()},
+  nlohmann::json identity = {{"version", StudyVersion()},
           {"kind", "robustness"},
           {"settings",
            {{"scenario_file", o.scenario_file},
@@ -270,6 +320,9 @@ nlohmann::json RobustnessPlan::Identity() const {
             {"timeseries", o.timeseries}}},
           {"resolved", resolved},
           {"inputs", inputs}};
+  // Present only with --draw: a study without it keeps the identity (and config hash) it always had.
+  if (!o.draws.empty()) identity["settings"]["draw"] = o.draws;
+  return identity;
 }
 
 RobustnessReport Summarise(const RobustnessPlan& plan, const std::vector<FlightRecord>& records) {
@@ -283,6 +336,7 @@ RobustnessReport Summarise(const RobustnessPlan& plan, const std::vector<FlightR
       csv += n > 1 ? fmt::format(",{}[{}]_factor", s.key, i) : fmt::format(",{}_factor", s.key);
     }
   }
+  for (const DrawnSetting& d : plan.draws) csv += fmt::format(",{}_drawn", d.key);
   csv += ",rms_pos_error_last10s_m,max_pos_error_after_gust_m,max_pos_error_m,saturated_fraction,"
          "inputs_within_limits,failed,recovery_time_s\n";
   nlohmann::json& summary = report.summary;
@@ -291,6 +345,10 @@ RobustnessReport Summarise(const RobustnessPlan& plan, const std::vector<FlightR
              {"controllers", nlohmann::json::array()}};
   for (const ScaledSetting& s : plan.scales) {
     summary["scales"].push_back({{"key", s.key}, {"low", s.low}, {"high", s.high}, {"nominal", s.nominal}});
+  }
+  if (!plan.draws.empty()) {  // present only with --draw
+    summary["draws"] = nlohmann::json::array();
+    for (const DrawnSetting& d : plan.draws) summary["draws"].push_back({{"key", d.key}, {"low", d.low}, {"high", d.high}});
   }
   const std::size_t n_samples = plan.samples.size();
   for (std::size_t c = 0; c < plan.controllers.size(); ++c) {
@@ -303,6 +361,7 @@ RobustnessReport Summarise(const RobustnessPlan& plan, const std::vector<FlightR
       csv += cs.name + "," + std::to_string(k);
       for (const std::vector<double>& f : plan.samples[k].factors)
         for (double v : f) csv += fmt::format(",{}", io::FormatExactNumber(v));
+      for (double v : plan.samples[k].drawn) csv += fmt::format(",{}", io::FormatExactNumber(v));
       // recovery_time_s: empty without a gust, inf when the error never stayed below 0.1 m within the run.
       const std::string recovery_cell = !m.max_pos_error_after_gust_m ? ""
                                         : m.recovery_time_s           ? io::FormatExactNumber(*m.recovery_time_s)

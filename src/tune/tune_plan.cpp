@@ -54,14 +54,15 @@ TunePlan TunePlan::Prepare(const TuneSettings& s, int jobs) {
   if (s.scenario_files.empty()) throw io::ConfigError("--scenarios: give at least one training scenario");
   if (s.search.empty()) throw io::ConfigError("--search: give at least one KEY=LOW:HIGH[:log]");
   if (s.samples < 0) throw io::ConfigError("--samples must be >= 1, got " + std::to_string(s.samples));
-  if (s.scales.empty() && s.samples > 1)
+  const bool sampled = !s.scales.empty() || !s.draws.empty();
+  if (!sampled && s.samples > 1)
     throw io::ConfigError("--samples " + std::to_string(s.samples) +
-                          ": without --scale every sample is the same flight; give --scale or --samples 1");
+                          ": without --scale or --draw every sample is the same flight; give --scale or --samples 1");
   if (!(s.global_fraction >= 0.0 && s.global_fraction <= 1.0))
     throw io::ConfigError(fmt::format("--global-fraction must lie in [0, 1], got {}", s.global_fraction));
   TunePlan plan;
   plan.settings = s;
-  if (plan.settings.samples == 0) plan.settings.samples = s.scales.empty() ? 1 : 4;
+  if (plan.settings.samples == 0) plan.settings.samples = sampled ? 4 : 1;
   std::set<std::string> seen;
   for (const std::string& text : s.search) {
     SearchParameter p = ParseSearch(text);
@@ -94,12 +95,13 @@ TunePlan TunePlan::Prepare(const TuneSettings& s, int jobs) {
     const GustSettings& g = base.simulation.gust;
     t.gust = g.enabled && g.onset_s <= base.simulation.duration_s;
     t.time_after_onset_s = t.gust ? base.simulation.duration_s - g.onset_s : 0.0;
-    if (s.scales.empty()) {
+    if (!sampled) {
       t.sample_overrides.push_back(s.overrides);
     } else {
       study::RobustnessSettings rs;
       rs.scenario_file = file;
       rs.scales = s.scales;
+      rs.draws = s.draws;
       rs.samples = plan.settings.samples;
       rs.seed = s.seed;
       rs.controller_files = {s.controller_file};
@@ -265,7 +267,7 @@ nlohmann::json TunePlan::Identity() const {
                       {"log", p.log}, {"integer", p.integer}, {"base", p.base}});
   nlohmann::json scen = nlohmann::json::array();
   for (const TrainingScenario& t : scenarios) scen.push_back({{"file", t.file}, {"name", t.name}, {"gust", t.gust}});
-  return {{"controller", settings.controller_file},
+  nlohmann::json identity = {{"controller", settings.controller_file},
           {"reference", settings.reference_file.empty() ? settings.controller_file : settings.reference_file},
           {"parameters", params},
           {"scenarios", scen},
@@ -279,6 +281,8 @@ nlohmann::json TunePlan::Identity() const {
           {"margin_requirements", {{"min_gain_margin_db", settings.margins.min_gain_margin_db},
                                    {"min_phase_margin_deg", settings.margins.min_phase_margin_deg},
                                    {"min_delay_margin_s", settings.margins.min_delay_margin_s}}}};
+  if (!settings.draws.empty()) identity["draws"] = settings.draws;  // only with --draw: older identities unchanged
+  return identity;
 }
 
 }  // namespace helitrack::tune

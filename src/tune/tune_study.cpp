@@ -51,6 +51,7 @@ std::string TunedFileHeader(const TunePlan& plan, const TuneResult& r, const std
   for (const auto& t : plan.scenarios) h += " " + t.file;
   h += fmt::format("\n# samples per scenario {}, seed {}, budget {}", plan.samples_per_scenario, s.seed, s.budget);
   for (const std::string& scale : s.scales) h += ", --scale " + scale;
+  for (const std::string& draw : s.draws) h += ", --draw " + draw;
   h += "\n# objective weights: " + WeightsToJson(s.weights).dump() + "\n";
   if (!command.empty()) h += "# command: " + command + "\n";
   return h;

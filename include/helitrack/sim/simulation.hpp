@@ -20,13 +20,32 @@ enum class WindEntry {
   kDrag,       ///< air-mass velocity seen by the fuselage drag only (needs plant.fuselage_drag)
 };
 
-/// The paper's persistent gust: a constant wind velocity switched on at a time.
+/// The paper's persistent gust: a constant wind velocity switched on at a time. A scenario gives it as the vector
+/// velocity_ned_mps or by direction (GustDirection, docs/conventions.md "Gust direction"); the simulation flies the
+/// vector.
 struct GustSettings {
   bool enabled = true;
   Vec3 velocity_ned_mps = Vec3(1.0, 1.0, 0.5);
   double onset_s = 15.0;
   WindEntry entry = WindEntry::kKinematic;
 };
+
+/// A wind velocity by speed and direction (docs/conventions.md, "Gust direction"): `azimuth_rad` is the horizontal
+/// direction the air moves toward, from north toward east (pi/2: toward east; the Dryden u axis of
+/// turbulence.hpp uses the same angle); `elevation_rad` is the angle above the horizontal plane, in
+/// [-pi/2, pi/2], so a positive elevation (air moving up) has a negative NED z component. The velocity is
+/// speed * (cos(el) cos(az), cos(el) sin(az), -sin(el)).
+struct GustDirection {
+  double speed_mps = 0.0;
+  double azimuth_rad = 0.0;
+  double elevation_rad = 0.0;
+};
+
+/// The NED velocity of a direction (the formula above).
+Vec3 GustVelocityOf(const GustDirection& direction);
+/// The direction of a NED velocity: speed |v|, azimuth atan2(v_e, v_n) in (-pi, pi], elevation
+/// atan2(-v_d, |v_horizontal|); a zero or vertical vector has azimuth 0 (and a zero vector elevation 0).
+GustDirection GustDirectionOf(const Vec3& velocity_ned_mps);
 
 /// Dryden turbulence (MIL-F-8785C, low altitude) on top of the gust; altitude is -z above the NED origin.
 struct TurbulenceSettings {

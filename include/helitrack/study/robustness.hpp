@@ -19,6 +19,9 @@ namespace helitrack::study {
 struct RobustnessSettings {
   std::string scenario_file;
   std::vector<std::string> scales;  ///< "KEY=LOW:HIGH": factors drawn uniformly per sample
+  /// "KEY=LOW:HIGH": values drawn uniformly from [LOW, HIGH) per sample, set absolutely (a gust's azimuth, which a
+  /// factor cannot give); drawn after every sample's factors, in this order.
+  std::vector<std::string> draws;
   int samples = 20;
   unsigned long long seed = 1;
   std::vector<std::string> controller_files;  ///< empty: the scenario's own controller
@@ -54,10 +57,17 @@ struct ScaledSetting {
   std::size_t Size() const { return nominal.is_number() ? 1 : nominal.size(); }
 };
 
-/// One sample: its factors and the --set assignments they give.
+/// A setting drawn by the study (--draw): its value itself, uniform in [low, high).
+struct DrawnSetting {
+  std::string key;  ///< dotted path, as for --set; a number setting
+  double low = 0.0, high = 0.0;
+};
+
+/// One sample: its factors and drawn values, and the --set assignments they give.
 struct RobustnessSample {
   std::vector<std::vector<double>> factors;  ///< per scaled setting, per element
-  std::vector<std::string> overrides;        ///< the study's overrides, then one per scaled setting
+  std::vector<double> drawn;                 ///< per drawn setting
+  std::vector<std::string> overrides;        ///< the study's overrides, then one per scaled, then per drawn setting
   int redraws = 0;                           ///< times the sample was redrawn because it was not physical
   std::string rejected_reason;               ///< why its first draw was not physical (when redrawn)
 };
@@ -91,6 +101,7 @@ class RobustnessPlan {
   RobustnessSettings settings;
   std::string scenario_name;
   std::vector<ScaledSetting> scales;
+  std::vector<DrawnSetting> draws;
   std::vector<RobustnessSample> samples;
   std::vector<StudyController> controllers;
   std::optional<PlantStepChoice> plant_step;  ///< with settings.plant_step_auto

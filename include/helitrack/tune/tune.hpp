@@ -75,7 +75,8 @@ struct TuneSettings {
   std::vector<std::string> search;           ///< KEY=LOW:HIGH[:log]
   std::vector<std::string> scenario_files;   ///< training scenarios
   std::vector<std::string> scales;           ///< KEY=LOW:HIGH model error, as `robustness --scale` (may be empty)
-  int samples = 0;                           ///< Monte Carlo samples per scenario; 0: 4 with scales, else 1 (nominal)
+  std::vector<std::string> draws;            ///< KEY=LOW:HIGH drawn values, as `robustness --draw` (may be empty)
+  int samples = 0;  ///< Monte Carlo samples per scenario; 0: 4 with scales or draws, else 1 (nominal)
   int budget = 100;                          ///< objective evaluations
   unsigned long long seed = 1;               ///< the samples' and the optimiser's
   std::vector<std::string> overrides;        ///< KEY=VALUE applied to every scenario (before the candidate)
