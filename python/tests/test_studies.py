@@ -47,6 +47,22 @@ def test_robustness_from_python_is_the_clis_study_for_the_same_seed(tmp_path, cl
     assert study["csv"] == (tmp_path / "cli" / "robustness.csv").read_text()
 
 
+def test_robustness_draws_as_the_cli_draws(tmp_path, cli):
+    # --draw from Python: the CLI's study for the same seed, with the drawn azimuth as a column.
+    import subprocess
+    draw = "wind.gust.azimuth_rad=0:6.283185307179586"
+    study = helitrack.robustness(str(PAPER), scales=[], draws=[draw], samples=2, seed=11,
+                                 overrides={"duration_s": 4.0, "wind.gust.onset_s": 1.0}, out_dir=str(tmp_path / "py"),
+                                 jobs=1)
+    r = subprocess.run([cli, "robustness", str(PAPER), "--draw", draw, "--samples", "2", "--seed", "11", "--set",
+                        "duration_s=4", "--set", "wind.gust.onset_s=1", "--quiet", "--jobs", "1", "--out",
+                        str(tmp_path / "cli")], capture_output=True, text=True)
+    assert r.returncode == 0, r.stderr
+    assert study["csv"] == (tmp_path / "cli" / "robustness.csv").read_text()
+    assert study["csv"].splitlines()[0].startswith("controller,sample,wind.gust.azimuth_rad_drawn,")
+    assert study["summary"]["draws"][0]["key"] == "wind.gust.azimuth_rad"
+
+
 def test_studies_reject_bad_input_with_config_error(tmp_path):
     with pytest.raises(helitrack.ConfigError, match="mass_kgg"):
         helitrack.robustness(str(PAPER), scales=["vehicle.mass_kgg=0.9:1.1"], samples=2, out_dir=str(tmp_path / "r"))

@@ -9,12 +9,14 @@
 // tilt is built drifts s * lag more. A working controller, which does not fly bang-bang at the limit, stays below
 //     peak <= k * s^2 / (2 g tan(theta_max)) + s * lag,
 // and the same for every direction up to the difference of the roll and pitch axes (anisotropy: max / min peak over
-// the directions). k and lag below were set from the measured peaks (printed: --gtest_filter='GustDirections.*')
-// with about 15 % margin; a sign flip of one horizontal axis in a controller (tried: the y position error of the
-// outer MPC and of the PID) makes that axis diverge and fails all three checks for the directions that have a y
-// component. Recovery: the error stays below 0.1 m (RunMetrics::recovery_time_s) within the stated time after the
-// onset, or, for the paper's controller (no integral action, 7-14 s to recover, docs/suite.md), its error 6 s after
-// the onset is below the stated fraction of its peak.
+// the directions). k = 1 and a lag per controller (kExpectations) were set from the measured peaks (printed:
+// --gtest_filter='GustDirections.*') with 20-35 % margin on the lag, which puts each bound 8-10 % above the worst
+// peak. Recovery: the error stays below 0.1 m (RunMetrics::recovery_time_s) within the stated time after the onset,
+// about 20 % above the measured worst; the paper's controller (no integral action, its weights make it slow,
+// docs/suite.md) does not within the 6 s, so its error at the end is bounded against its peak. Breakages tried: the sign of
+// the y velocity error in the PID and of the y position error in the outer MPC flipped (that axis diverges: the
+// peak, recovery and anisotropy checks fail), and the PID's integrator dropped (not caught, and it need not be: a
+// kinematic gust asks no steady force, the recovery grows from 2.19 s to 2.52 s, within its 2.6 s).
 #include <gtest/gtest.h>
 
 #include <algorithm>
@@ -69,7 +71,7 @@ Flown Fly(const std::string& file) {
 }
 
 // Per controller file: the lag of the bound and the recovery bound, from the measured figures (8 directions, 3 m/s:
-// worst effective lag (peak - ideal) / s, worst recovery) with about 20 % margin. A file not listed (a new one)
+// worst effective lag (peak - ideal) / s, worst recovery) with 20-35 % margin on the lag. A file not listed (a new one)
 // gets the default row; the paper's controller (no integral action, slow on purpose: the paper's weights) does not
 // recover to 0.1 m within 6 s, so its recovery is bounded by the error at the end against its peak.
 struct Expectation {

@@ -42,12 +42,17 @@ study::RobustnessSettings DrawSettings(int samples) {
   return s;
 }
 
-// 400 draws of the plan's generator: the Kolmogorov-Smirnov distance to the uniform law on [0, 2 pi) below its 1 %
+// 400 draws of the plan's generator (200 in the sanitizer build): the Kolmogorov-Smirnov distance to the uniform law on [0, 2 pi) below its 1 %
 // critical value 1.63 / sqrt(n), and the chi-square of 10 equal bins below its 0.999 quantile (9 degrees of
 // freedom). A draw of a factor of the nominal azimuth (pi/4 * [0, 8)) is uniform too, but of another range: the
 // values must also lie in [0, 2 pi) and each flight must fly its own value.
 TEST(StudyDraw, DrawnAzimuthsAreUniformOverTheirRange) {
-  const study::RobustnessPlan plan = study::RobustnessPlan::Prepare(DrawSettings(400), 2);
+#if defined(HELITRACK_TEST_SANITIZED)
+  const int draws = 200;  // each sample's check loads the scenario: fewer in the slow build
+#else
+  const int draws = 400;
+#endif
+  const study::RobustnessPlan plan = study::RobustnessPlan::Prepare(DrawSettings(draws), 2);
   std::vector<double> u;
   for (const study::RobustnessSample& s : plan.samples) {
     ASSERT_EQ(s.drawn.size(), 1u);
