@@ -57,11 +57,13 @@ class PlotTools(unittest.TestCase):
         cls.compare_dir = os.path.join(cls.work, "compare")
         cls.robustness_dir = os.path.join(cls.work, "robustness")
         cls.sensing_dir = os.path.join(cls.work, "sensing")
-        # Two scaled settings, the inertia one of three elements: four factor columns for the scatter.
+        # Two scaled settings, the inertia one of three elements, and a drawn gust azimuth: five columns for the
+        # scatter.
         for args in ([CLI, "run", SCENARIO, "--quiet", "--out", cls.run_dir] + SHORT,
                      [CLI, "compare", SCENARIO, "--controllers"] + CONTROLLERS + ["--out", cls.compare_dir] + SHORT,
                      [CLI, "robustness", SCENARIO, "--scale", "vehicle.mass_kg=0.9:1.1",
-                      "--scale", "vehicle.inertia_diag_kgm2=0.8:1.2", "--samples", "3",
+                      "--scale", "vehicle.inertia_diag_kgm2=0.8:1.2",
+                      "--draw", "wind.gust.azimuth_rad=0:6.283185307179586", "--samples", "3",
                       "--out", cls.robustness_dir] + SHORT,
                      [CLI, "run", SENSING_SCENARIO, "--quiet", "--out", cls.sensing_dir] + SHORT):
             r = run(args)
@@ -162,12 +164,26 @@ class PlotTools(unittest.TestCase):
             self.assertTrue(lo <= min(values) and max(values) <= hi, (lo, hi))
             plot_robustness.plt.close(fig)
 
+    def test_paired_studies_of_a_study_with_itself_are_equal(self):
+        # tools/paired_studies.py (docs/robustness.md): a study against itself has the same figures on both sides
+        # and every ratio 1.00; studies of other sizes are refused.
+        r = run([PYTHON, os.path.join(TOOLS, "paired_studies.py"), self.robustness_dir, self.robustness_dir])
+        self.assertEqual(r.returncode, 0, r.stdout + r.stderr)
+        rows = [line for line in r.stdout.splitlines() if line.startswith("| ") and not line.startswith("| controller")]
+        self.assertEqual(len(rows), 1, r.stdout)
+        cells = [c.strip() for c in rows[0].strip("|").split("|")]
+        self.assertEqual(cells[1], cells[2])
+        self.assertEqual(cells[3], cells[4])
+        self.assertEqual(cells[5], "1.00 / 1.00 / 1.00 / 1.00")
+        r = run([PYTHON, os.path.join(TOOLS, "paired_studies.py"), self.robustness_dir, self.compare_dir])
+        self.assertNotEqual(r.returncode, 0)
+
     def test_plot_robustness_scatters_every_scaled_factor(self):
         # One row of panels per scaled factor (a column per metric), not the first factor only.
         plot_robustness = tool_module("plot_robustness")
         _, rows, factors = plot_robustness.load(self.robustness_dir)
         self.assertEqual(factors, ["vehicle.mass_kg_factor"] + [f"vehicle.inertia_diag_kgm2[{i}]_factor"
-                                                               for i in range(3)])
+                                                               for i in range(3)] + ["wind.gust.azimuth_rad_drawn"])
         metrics = plot_robustness.drawn_metrics(rows)
         fig = plot_robustness.scatter_figure(rows, metrics, factors, "test")
         fig.canvas.draw()
