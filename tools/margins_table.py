@@ -2,7 +2,8 @@
 """The margins tables of docs/margins.md: `helitrack analyze --bisect` for every shipped controller on both force
 models at hover, printed as two Markdown tables: the measured margins of each actuator loop break with the nonlinear
 flight's boundaries beside them; the linear model's margins with its agreement with the measurement; its
-closed-loop poles.
+closed-loop poles; the multiloop disk margin of the actuator vector with the nonlinear flights at its gain range's
+ends.
 
 Usage: /usr/bin/python3 tools/margins_table.py BUILD_DIR OUT_DIR
 """
@@ -24,7 +25,7 @@ def fmt(value, spec):
 def main():
     build, out = pathlib.Path(sys.argv[1]), pathlib.Path(sys.argv[2])
     root = pathlib.Path(__file__).resolve().parent.parent
-    rows, linear_rows, pole_rows = [], [], []
+    rows, linear_rows, pole_rows, vector_rows = [], [], [], []
     for controller in CONTROLLERS:
         for fidelity in FIDELITIES:
             folder = out / f"{controller}_{fidelity}"
@@ -52,6 +53,20 @@ def main():
                                     fmt(k.get("delay_margin_s"), ".4f"), fmt(k.get("disk_margin_alpha"), ".2f"),
                                     fmt(k.get("peak_sensitivity"), ".2f"), fmt(agree.get("max_db"), ".2f"),
                                     fmt(agree.get("max_deg"), ".1f"), str(agree.get("points", 0))])
+            vector = doc["linear_model"].get("actuator_vector") or {}
+            edges = bounds.get("actuator_vector_disk_edges") or {}
+            own = vector.get("loop_at_a_time_disk_alpha") or []
+            gain_db = vector.get("disk_gain_db") or [None, None]
+
+            def edge(name):
+                e = edges.get(name)
+                return "n/a" if e is None else ("stable" if e["stable"] else "UNSTABLE")
+
+            vector_rows.append([controller, fidelity, fmt(vector.get("disk_alpha"), ".3f"),
+                                f'{fmt(gain_db[0], ".1f")} / {fmt(gain_db[1], ".1f")}',
+                                fmt(vector.get("disk_phase_deg"), ".1f"), fmt(vector.get("disk_frequency_hz"), ".2f"),
+                                fmt(vector.get("coupled_disk_alpha"), ".3f"),
+                                fmt(min(own) if own else None, ".3f"), edge("gain_low"), edge("gain_high")])
             poles = doc["linear_model"].get("poles") or []
             oscillatory = [p for p in poles if p["s"] is not None and p["s"][1] > 0.0]
             least = min(oscillatory, key=lambda p: p["damping"]) if oscillatory else None
@@ -78,6 +93,14 @@ def main():
     print("| " + " | ".join(header) + " |")
     print("|" + "---|" * len(header))
     for r in pole_rows:
+        print("| " + " | ".join(r) + " |")
+    print()
+    header = ["controller", "force model", "multiloop disk alpha", "gain range dB", "phase +-deg", "at Hz",
+              "coupled alpha", "smallest loop-at-a-time alpha", "nonlinear, all gains at low end",
+              "at high end"]
+    print("| " + " | ".join(header) + " |")
+    print("|" + "---|" * len(header))
+    for r in vector_rows:
         print("| " + " | ".join(r) + " |")
 
 

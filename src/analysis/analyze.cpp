@@ -3,10 +3,12 @@
 #include <cmath>
 #include <complex>
 #include <optional>
+#include <utility>
 #include <stdexcept>
 
 #include "helitrack/analysis/linear_loop.hpp"
 #include "helitrack/analysis/loop_break.hpp"
+#include "helitrack/analysis/margins.hpp"
 #include "helitrack/analysis/spectral.hpp"
 #include "helitrack/io/config_reader.hpp"
 #include "helitrack/io/range_option.hpp"
@@ -54,14 +56,50 @@ nlohmann::json LinearBreak(const LinearLoop& linear, int channel, const std::vec
   return j;
 }
 
+// The loop broken at all four actuator channels at once: the multiloop disk margin (independent disks in every
+// channel), the coupled one (one full perturbation) and each channel's own disk margin with the others closed, which
+// bound the multiloop one from above.
+nlohmann::json ActuatorVectorMargins(const LinearLoop& linear, const std::vector<double>& grid) {
+  const MultiloopDiskMargin m = MultiloopDiskMarginOf(grid, ActuatorVectorSensitivity(linear, grid));
+  nlohmann::json each = nlohmann::json::array();
+  for (int channel = 0; channel < 4; ++channel) {
+    each.push_back(MarginsOf(grid, BrokenLoopResponse(linear, channel, grid)).disk_alpha);
+  }
+  const auto finite = [](double v) { return std::isfinite(v) ? nlohmann::json(v) : nlohmann::json(); };
+  return {{"channels", {"thrust_main_n", "thrust_tail_n", "tilt_lon_rad", "tilt_lat_rad"}},
+          {"disk_alpha", finite(m.alpha)},
+          {"disk_gain_low", m.gain_low},
+          {"disk_gain_high", finite(m.gain_high)},
+          {"disk_gain_db", {20.0 * std::log10(m.gain_low), finite(20.0 * std::log10(m.gain_high))}},
+          {"disk_phase_deg", m.phase_deg},
+          {"disk_frequency_hz", m.frequency_hz},
+          {"coupled_disk_alpha", finite(m.coupled_alpha)},
+          {"coupled_frequency_hz", m.coupled_frequency_hz},
+          {"loop_at_a_time_disk_alpha", each}};
+}
+
 // The boundaries on the nonlinear flight: a 12 s hover with a doublet, stable when its body rates decay.
+// With the linear model's actuator-vector disk, also the nonlinear flight with all four channels' effectiveness at
+// its gain range's two ends (just inside), which the disk guarantees stable for the linearisation.
 nlohmann::json NonlinearBoundaries(const io::Scenario& hover, const std::vector<InjectionPoint>& breaks,
-                                   const AnalyzeSettings& s) {
+                                   const AnalyzeSettings& s, const nlohmann::json& actuator_vector) {
   io::Scenario flight = hover;
   flight.simulation.duration_s = kBisectFlightS;
   const StabilityTest test;
   nlohmann::json b;
   b["delay_at_instability_s"] = Optional(DelayAtInstability(flight, test, s.max_delay_s));
+  if (actuator_vector.is_object() && actuator_vector["disk_gain_high"].is_number()) {
+    nlohmann::json edges = nlohmann::json::object();
+    const std::pair<const char*, double> ends[] = {
+        {"gain_low", actuator_vector["disk_gain_low"].get<double>() * 1.001},
+        {"gain_high", std::min(actuator_vector["disk_gain_high"].get<double>(), s.max_factor) * 0.999}};
+    for (const auto& [name, gain] : ends) {
+      io::Scenario edge = flight;
+      edge.simulation.actuators.effectiveness = Vec4::Constant(gain);
+      edges[name] = {{"effectiveness", gain}, {"stable", FlightIsStable(edge, test)}};
+    }
+    b["actuator_vector_disk_edges"] = edges;
+  }
   nlohmann::json gains = nlohmann::json::object();
   for (const InjectionPoint point : breaks) {
     const int channel = ActuatorChannel(point);
@@ -129,17 +167,18 @@ nlohmann::json Analyze(const io::Scenario& scenario, const AnalyzeSettings& s) {
   // The linear model of the same loop (analysis/linear_loop.hpp), where it can be built (perfect feedback).
   std::optional<LinearLoop> linear;
   nlohmann::json linear_doc;
+  const std::vector<double> linear_grid = LogFrequencies(s.from_hz, s.to_hz, 200);
   try {
     linear = LineariseLoop(hover);
     linear_doc = {{"available", true},
                   {"period_s", linear->period_s},
                   {"schedule_length", linear->schedule_length},
                   {"limits_active_at_point", linear->saturated_at_point},
-                  {"poles", PolesToJson(ClosedLoopPoles(*linear))}};
+                  {"poles", PolesToJson(ClosedLoopPoles(*linear))},
+                  {"actuator_vector", ActuatorVectorMargins(*linear, linear_grid)}};
   } catch (const std::invalid_argument& e) {
     linear_doc = {{"available", false}, {"reason", e.what()}};
   }
-  const std::vector<double> linear_grid = LogFrequencies(s.from_hz, s.to_hz, 200);
   nlohmann::json loops = nlohmann::json::array();
   for (const InjectionPoint point : breaks) {
     SweepSettings sweep;
@@ -160,7 +199,10 @@ nlohmann::json Analyze(const io::Scenario& scenario, const AnalyzeSettings& s) {
   }
   doc["loops"] = loops;
   doc["linear_model"] = linear_doc;
-  if (s.bisect) doc["nonlinear_boundaries"] = NonlinearBoundaries(hover, breaks, s);
+  if (s.bisect) {
+    doc["nonlinear_boundaries"] =
+        NonlinearBoundaries(hover, breaks, s, linear ? linear_doc["actuator_vector"] : nlohmann::json());
+  }
   return doc;
 }
 

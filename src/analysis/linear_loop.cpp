@@ -268,23 +268,34 @@ LinearLoop LineariseLoop(const io::Scenario& scenario, const LinearisationSettin
   return loop;
 }
 
-std::vector<std::complex<double>> BrokenLoopResponse(const LinearLoop& loop, int channel,
-                                                     std::span<const double> frequency_hz) {
-  if (channel < 0 || channel >= kRotorInputDimension) {
-    throw std::invalid_argument("linear model: actuator channel must be 0-3, got " + std::to_string(channel));
-  }
+namespace {
+
+// The periodic steady state's component at each frequency of the commands of `channels` when a sinusoid d_j =
+// e^{j w k T} is added to the command of channel j: column j of T_dc (k x k, k the number of channels), each entry
+// the command's component at d's own frequency (what Welch's cross-spectra of a sweep estimate).
+std::vector<Eigen::MatrixXcd> CommandResponses(const LinearLoop& loop, std::span<const int> channels,
+                                               std::span<const double> frequency_hz) {
   using Complex = std::complex<double>;
+  for (const int channel : channels) {
+    if (channel < 0 || channel >= kRotorInputDimension) {
+      throw std::invalid_argument("linear model: actuator channel must be 0-3, got " + std::to_string(channel));
+    }
+  }
   const int big_n = loop.schedule_length;
-  const Eigen::Index dim = loop.Dimension();
+  const Eigen::Index dim = loop.Dimension(), k_ch = static_cast<Eigen::Index>(channels.size());
   std::vector<Eigen::MatrixXd> transitions;
-  std::vector<Eigen::RowVectorXd> command_rows;  // the channel's command, a row on the loop's state at each phase
+  std::vector<Eigen::MatrixXd> command_rows;  // the channels' commands, rows on the loop's state at each phase
   for (int k = 0; k < big_n; ++k) {
     transitions.push_back(loop.Transition(k));
-    command_rows.push_back(loop.CommandRows(k).row(channel));
+    const Eigen::MatrixXd all_rows = loop.CommandRows(k);
+    Eigen::MatrixXd rows(k_ch, dim);
+    for (Eigen::Index c = 0; c < k_ch; ++c) rows.row(c) = all_rows.row(channels[static_cast<std::size_t>(c)]);
+    command_rows.push_back(rows);
   }
-  const Eigen::VectorXd injection = loop.Injection(channel);
+  Eigen::MatrixXd injection(dim, k_ch);
+  for (Eigen::Index c = 0; c < k_ch; ++c) injection.col(c) = loop.Injection(channels[static_cast<std::size_t>(c)]);
   // w_k = A_{N-1} ... A_{k+1} B: the injection of sample k carried to the end of the schedule.
-  std::vector<Eigen::VectorXd> carried(static_cast<std::size_t>(big_n));
+  std::vector<Eigen::MatrixXd> carried(static_cast<std::size_t>(big_n));
   Eigen::MatrixXd tail_product = Eigen::MatrixXd::Identity(dim, dim);
   for (int k = big_n - 1; k >= 0; --k) {
     carried[static_cast<std::size_t>(k)] = tail_product * injection;
@@ -292,20 +303,18 @@ std::vector<std::complex<double>> BrokenLoopResponse(const LinearLoop& loop, int
   }
   const Eigen::MatrixXd& monodromy = tail_product;  // A_{N-1} ... A_0: the schedule's transition, built above
   // Complex copies made once: the loop below runs per frequency.
-  std::vector<Eigen::MatrixXcd> transitions_c;
-  std::vector<Eigen::RowVectorXcd> command_rows_c;
-  std::vector<Eigen::VectorXcd> carried_c;
+  std::vector<Eigen::MatrixXcd> transitions_c, command_rows_c, carried_c;
   for (int k = 0; k < big_n; ++k) {
     transitions_c.push_back(transitions[static_cast<std::size_t>(k)].cast<Complex>());
     command_rows_c.push_back(command_rows[static_cast<std::size_t>(k)].cast<Complex>());
     carried_c.push_back(carried[static_cast<std::size_t>(k)].cast<Complex>());
   }
   const Eigen::MatrixXcd monodromy_c = monodromy.cast<Complex>();
-  const Eigen::VectorXcd injection_c = injection.cast<Complex>();
+  const Eigen::MatrixXcd injection_c = injection.cast<Complex>();
   const Eigen::MatrixXcd identity = Eigen::MatrixXcd::Identity(dim, dim);
-  std::vector<Complex> response;
-  response.reserve(frequency_hz.size());
-  Eigen::VectorXcd rhs(dim), p(dim);
+  std::vector<Eigen::MatrixXcd> responses;
+  responses.reserve(frequency_hz.size());
+  Eigen::MatrixXcd rhs(dim, k_ch), p(dim, k_ch);
   for (const double f : frequency_hz) {
     // d_k = e^{j w k T}: the steady state is z_k = e^{j w k T} p_k with p periodic over the schedule, p_{k+1} =
     // e^{-j w T} (A_k p_k + B); one schedule gives (I - e^{-j w N T} M) p_0 = sum_k e^{-j w (N - k) T} w_k.
@@ -314,16 +323,47 @@ std::vector<std::complex<double>> BrokenLoopResponse(const LinearLoop& loop, int
     rhs.setZero();
     for (int k = 0; k < big_n; ++k) rhs += std::polar(1.0, -w_t * (big_n - k)) * carried_c[static_cast<std::size_t>(k)];
     p = (identity - std::polar(1.0, -w_t * big_n) * monodromy_c).partialPivLu().solve(rhs);
-    // The command's component at d's frequency: the mean over the schedule of q_k = c_k e^{-j w k T}.
-    Complex t_dc = 0.0;
+    // The commands' component at d's frequency: the mean over the schedule of q_k = c_k e^{-j w k T}.
+    Eigen::MatrixXcd t_dc = Eigen::MatrixXcd::Zero(k_ch, k_ch);
     for (int k = 0; k < big_n; ++k) {
-      t_dc += (command_rows_c[static_cast<std::size_t>(k)] * p).value();
+      t_dc += command_rows_c[static_cast<std::size_t>(k)] * p;
       p = back * (transitions_c[static_cast<std::size_t>(k)] * p + injection_c);
     }
-    t_dc /= static_cast<double>(big_n);
+    responses.push_back(t_dc / static_cast<double>(big_n));
+  }
+  return responses;
+}
+
+}  // namespace
+
+std::vector<std::complex<double>> BrokenLoopResponse(const LinearLoop& loop, int channel,
+                                                     std::span<const double> frequency_hz) {
+  const int channels[] = {channel};
+  std::vector<std::complex<double>> response;
+  response.reserve(frequency_hz.size());
+  for (const Eigen::MatrixXcd& t : CommandResponses(loop, channels, frequency_hz)) {
+    const std::complex<double> t_dc = t(0, 0);
     response.push_back(-t_dc / (1.0 + t_dc));  // L = -T_dc / T_du, T_du = 1 + T_dc
   }
   return response;
+}
+
+std::vector<Eigen::MatrixXcd> ActuatorVectorSensitivity(const LinearLoop& loop, std::span<const double> frequency_hz) {
+  const int channels[] = {0, 1, 2, 3};
+  std::vector<Eigen::MatrixXcd> sensitivity = CommandResponses(loop, channels, frequency_hz);
+  // u = c + d = (I + T_dc) d: the input sensitivity S = (I + L)^-1 with L = -T_dc (I + T_dc)^-1.
+  for (Eigen::MatrixXcd& s : sensitivity) s += Eigen::MatrixXcd::Identity(s.rows(), s.cols());
+  return sensitivity;
+}
+
+LinearLoop WithChannelGains(const LinearLoop& loop, const Eigen::Vector4d& gains) {
+  LinearLoop scaled = loop;
+  for (int c = 0; c < kRotorInputDimension; ++c) {
+    scaled.plant.input.col(c) *= gains[c];
+    if (scaled.input_early.cols() > c) scaled.input_early.col(c) *= gains[c];
+    if (scaled.input_late.cols() > c) scaled.input_late.col(c) *= gains[c];
+  }
+  return scaled;
 }
 
 ResponseAgreement CompareOverCrossoverDecade(const FrequencyResponse& measured,

@@ -5,6 +5,8 @@
 #include <limits>
 #include <stdexcept>
 
+#include <Eigen/SVD>
+
 namespace helitrack::analysis {
 namespace {
 
@@ -109,6 +111,117 @@ LoopMargins MarginsOf(const std::vector<double>& frequency_hz, const std::vector
     }
   }
   return m;
+}
+
+namespace {
+
+double LargestSingularValue(const Eigen::MatrixXcd& m) {
+  return Eigen::JacobiSVD<Eigen::MatrixXcd>(m).singularValues()(0);
+}
+
+// sigma_max(D m D^-1) with D = diag(exp(x)): entry (i, j) of m scaled by exp(x_i - x_j).
+double ScaledNorm(const Eigen::MatrixXcd& m, const Eigen::VectorXd& x) {
+  Eigen::MatrixXcd scaled = m;
+  for (Eigen::Index i = 0; i < m.rows(); ++i) {
+    for (Eigen::Index j = 0; j < m.cols(); ++j) scaled(i, j) *= std::exp(x[i] - x[j]);
+  }
+  return LargestSingularValue(scaled);
+}
+
+}  // namespace
+
+double StructuredSingularValueUpperBound(const Eigen::MatrixXcd& m, Eigen::VectorXd* log_scaling) {
+  const Eigen::Index n = m.rows();
+  if (log_scaling->size() != n) *log_scaling = Eigen::VectorXd::Zero(n);
+  Eigen::VectorXd& x = *log_scaling;
+  x.array() -= x[0];
+  double best = ScaledNorm(m, x);
+  if (n < 2) return best;
+  // Coordinate search: the function is convex along each coordinate, so a golden section on a bracket about the
+  // current value finds that coordinate's minimum; the bracket widens while the minimum sits at its edge.
+  constexpr double kGolden = 0.6180339887498949;
+  for (int sweep = 0; sweep < 60; ++sweep) {
+    const double before = best;
+    double largest_move = 0.0;
+    for (Eigen::Index i = 1; i < n; ++i) {
+      const double start = x[i];
+      double half_width = 1.0;
+      for (int widen = 0; widen < 8; ++widen) {
+        // Scalings beyond e^+-30 are a decoupled loop's limit, not a better bound worth the overflow.
+        double lo = std::max(start - half_width, -30.0), hi = std::min(start + half_width, 30.0);
+        Eigen::VectorXd probe = x;
+        auto value = [&](double xi) {
+          probe[i] = xi;
+          return ScaledNorm(m, probe);
+        };
+        double a = hi - kGolden * (hi - lo), b = lo + kGolden * (hi - lo);
+        double fa = value(a), fb = value(b);
+        for (int it = 0; it < 40 && hi - lo > 1e-7; ++it) {
+          if (fa <= fb) {
+            hi = b;
+            b = a;
+            fb = fa;
+            a = hi - kGolden * (hi - lo);
+            fa = value(a);
+          } else {
+            lo = a;
+            a = b;
+            fa = fb;
+            b = lo + kGolden * (hi - lo);
+            fb = value(b);
+          }
+        }
+        const double xi = 0.5 * (lo + hi), fi = value(xi);
+        if (fi < best) {
+          best = fi;
+          x[i] = xi;
+        }
+        if (std::abs(x[i] - start) < 0.9 * half_width || std::abs(x[i]) > 29.0) break;  // interior, or at the cap
+        half_width *= 4.0;
+      }
+      largest_move = std::max(largest_move, std::abs(x[i] - start));
+    }
+    if (before - best <= 1e-12 * before && largest_move < 1e-6) break;
+  }
+  return best;
+}
+
+MultiloopDiskMargin MultiloopDiskMarginOf(const std::vector<double>& frequency_hz,
+                                          const std::vector<Eigen::MatrixXcd>& sensitivity) {
+  if (frequency_hz.size() != sensitivity.size()) {
+    throw std::invalid_argument("multiloop disk margin: frequencies and matrices differ in count");
+  }
+  MultiloopDiskMargin result;
+  double worst_mu = 0.0, worst_sigma = 0.0;
+  bool any = false;
+  Eigen::VectorXd log_scaling;
+  Eigen::Index size = -1;
+  for (std::size_t k = 0; k < sensitivity.size(); ++k) {
+    const Eigen::MatrixXcd& s = sensitivity[k];
+    if (s.rows() != s.cols() || s.rows() == 0 || (size >= 0 && s.rows() != size)) {
+      throw std::invalid_argument("multiloop disk margin: sensitivities must be square matrices of one size");
+    }
+    size = s.rows();
+    if (!s.allFinite() || !(frequency_hz[k] > 0.0)) continue;
+    any = true;
+    const Eigen::MatrixXcd m = s - 0.5 * Eigen::MatrixXcd::Identity(size, size);
+    const double mu = StructuredSingularValueUpperBound(m, &log_scaling);
+    if (mu > worst_mu) {
+      worst_mu = mu;
+      result.frequency_hz = frequency_hz[k];
+    }
+    const double sigma = LargestSingularValue(m);
+    if (sigma > worst_sigma) {
+      worst_sigma = sigma;
+      result.coupled_frequency_hz = frequency_hz[k];
+    }
+  }
+  if (!any) throw std::invalid_argument("multiloop disk margin: no usable frequency");
+  constexpr double kInf = std::numeric_limits<double>::infinity();
+  result.alpha = worst_mu > 0.0 ? 1.0 / worst_mu : kInf;
+  result.coupled_alpha = worst_sigma > 0.0 ? 1.0 / worst_sigma : kInf;
+  DiskRanges(result.alpha, &result.gain_low, &result.gain_high, &result.phase_deg);
+  return result;
 }
 
 }  // namespace helitrack::analysis

@@ -14,6 +14,9 @@
 #include <string>
 #include <vector>
 
+#include <Eigen/Eigenvalues>
+#include <Eigen/SVD>
+
 #include "helitrack/sim/excitation.hpp"
 #include "helitrack/analysis/loop_break.hpp"
 #include "helitrack/analysis/margins.hpp"
@@ -88,6 +91,107 @@ TEST(Margins, TheDiskMarginIsTheBruteForcePeakOfSMinusAHalfAndLiesInsideTheClass
   EXPECT_LE(20.0 * std::log10(m.disk_gain_high), *m.gain_margin_up_db + 1e-9);
   EXPECT_LE(m.disk_phase_deg, *m.phase_margin_deg + 1e-9);
   EXPECT_NEAR(m.disk_gain_low * m.disk_gain_high, 1.0, 1e-12);  // balanced: symmetric in dB
+}
+
+// mu by brute force from below: for a diagonal complex perturbation mu(M) = max over unitary diagonal Q of the
+// spectral radius of Q M (Doyle 1982), the first phase held at 0. A grid of `steps` per angle, then a grid ten times
+// finer about the best point, twice.
+double BruteForceMu(const Eigen::MatrixXcd& m, int steps) {
+  const Eigen::Index n = m.rows();
+  auto radius = [&](const Eigen::VectorXd& phase) {
+    Eigen::MatrixXcd q = m;
+    for (Eigen::Index i = 0; i < n; ++i) q.row(i) *= std::polar(1.0, phase[i]);
+    return Eigen::ComplexEigenSolver<Eigen::MatrixXcd>(q, false).eigenvalues().cwiseAbs().maxCoeff();
+  };
+  Eigen::VectorXd best = Eigen::VectorXd::Zero(n);
+  double best_value = radius(best);
+  double width = 2.0 * kPi;
+  for (int round = 0; round < 3; ++round) {
+    const Eigen::VectorXd centre = best;
+    const double step = width / steps;
+    const long total = static_cast<long>(std::pow(steps, n - 1));
+    for (long index = 0; index < total; ++index) {
+      Eigen::VectorXd phase = centre;
+      long rest = index;
+      for (Eigen::Index i = 1; i < n; ++i) {
+        phase[i] += (round == 0 ? 0.0 : -0.5 * width) + step * static_cast<double>(rest % steps);
+        rest /= steps;
+      }
+      const double value = radius(phase);
+      if (value > best_value) {
+        best_value = value;
+        best = phase;
+      }
+    }
+    width = 2.0 * step;
+  }
+  return best_value;
+}
+
+Eigen::MatrixXcd RandomComplexMatrix(std::mt19937_64& rng, int n) {
+  std::normal_distribution<double> normal;
+  Eigen::MatrixXcd m(n, n);
+  for (int i = 0; i < n; ++i) {
+    for (int j = 0; j < n; ++j) m(i, j) = C(normal(rng), normal(rng)) * (i == j ? 1.0 : 0.5 * (i + 1.0) / (j + 1.0));
+  }
+  return m;
+}
+
+TEST(Margins, TheStructuredSingularValueBoundIsMuByBruteForceForUpToThreeChannels) {
+  // For up to three complex scalar blocks the D-scaled bound is mu itself (Doyle 1982), so the optimiser must reach
+  // the brute-force maximum of rho(Q M); for four it is an upper bound. Always rho(M) <= mu <= sigma_max(M), and the
+  // bound does not change under a diagonal similarity (it is an infimum over all of them).
+  std::mt19937_64 rng(20201);
+  for (const int n : {2, 3}) {
+    for (int trial = 0; trial < (n == 2 ? 12 : 4); ++trial) {
+      const Eigen::MatrixXcd m = RandomComplexMatrix(rng, n);
+      Eigen::VectorXd scaling;
+      const double bound = StructuredSingularValueUpperBound(m, &scaling);
+      const double mu = BruteForceMu(m, n == 2 ? 360 : 72);
+      EXPECT_GE(bound, mu * (1.0 - 1e-9)) << n << " " << trial;
+      EXPECT_LE(bound, mu * (1.0 + 1e-4)) << n << " " << trial;
+      EXPECT_LE(bound, Eigen::JacobiSVD<Eigen::MatrixXcd>(m).singularValues()(0) * (1.0 + 1e-12));
+      Eigen::VectorXd d(n);
+      for (int i = 0; i < n; ++i) d[i] = std::exp(1.5 * (i - 1.0));
+      const Eigen::MatrixXcd similar = d.asDiagonal() * m * d.cwiseInverse().asDiagonal();
+      Eigen::VectorXd fresh;
+      EXPECT_NEAR(StructuredSingularValueUpperBound(similar, &fresh), bound, 1e-6 * bound) << n << " " << trial;
+    }
+  }
+  for (int trial = 0; trial < 4; ++trial) {
+    const Eigen::MatrixXcd m = RandomComplexMatrix(rng, 4);
+    Eigen::VectorXd scaling;
+    EXPECT_GE(StructuredSingularValueUpperBound(m, &scaling), BruteForceMu(m, 16) * (1.0 - 1e-9)) << trial;
+  }
+}
+
+TEST(Margins, TheMultiloopDiskMarginOfDecoupledLoopsIsTheSmallestOfTheirOwn) {
+  // Two loops that do not interact: S is diagonal, mu(S - I/2) = max_i |S_i - 1/2|, so the multiloop (and the
+  // coupled) disk margin is the smaller of the two loops' own; coupling them through an off-diagonal term of S can
+  // only lower it.
+  std::vector<double> f;
+  std::vector<C> l1, l2;
+  std::vector<Eigen::MatrixXcd> s, coupled;
+  for (const double hz : LogFrequencies(0.01, 20.0, 2000)) {
+    f.push_back(hz);
+    l1.push_back(PdDelayLoop(2.0 * kPi * hz, 2.0, 1.5, 0.05));
+    l2.push_back(PdDelayLoop(2.0 * kPi * hz, 1.0, 1.2, 0.12));
+    Eigen::MatrixXcd m = Eigen::MatrixXcd::Zero(2, 2);
+    m(0, 0) = 1.0 / (1.0 + l1.back());
+    m(1, 1) = 1.0 / (1.0 + l2.back());
+    s.push_back(m);
+    m(0, 1) = 0.3 * m(0, 0) * m(1, 1);
+    m(1, 0) = 0.3 * m(0, 0) * m(1, 1);
+    coupled.push_back(m);
+  }
+  const double own = std::min(MarginsOf(f, l1).disk_alpha, MarginsOf(f, l2).disk_alpha);
+  const MultiloopDiskMargin m = MultiloopDiskMarginOf(f, s);
+  EXPECT_NEAR(m.alpha, own, 1e-9 * own);
+  EXPECT_NEAR(m.coupled_alpha, own, 1e-9 * own);
+  const MultiloopDiskMargin c = MultiloopDiskMarginOf(f, coupled);
+  EXPECT_LT(c.alpha, own);
+  EXPECT_LE(c.coupled_alpha, c.alpha * (1.0 + 1e-12));
+  EXPECT_NEAR(c.gain_low * c.gain_high, 1.0, 1e-12);
 }
 
 TEST(Margins, DiskRangesOfKnownAlphas) {

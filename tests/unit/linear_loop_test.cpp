@@ -8,6 +8,7 @@
 #include <cmath>
 #include <complex>
 #include <iostream>
+#include <random>
 #include <string>
 #include <vector>
 
@@ -117,6 +118,78 @@ TEST(LinearLoop, TheGainMarginOfTheBrokenLoopIsWhereAPoleOfTheClosedLoopReachesT
   }
   std::cout << "[ measured ] gain reduction margin " << predicted << " (broken loop), " << stable << " (poles)\n";
   EXPECT_NEAR(stable / predicted, 1.0, 2e-3);
+}
+
+TEST(LinearLoop, ChannelGainsOnTheLinearisationGiveTheBrokenLoopsGainMarginAsAPoleBoundary) {
+  // WithChannelGains scales a channel where its command enters the plant, the operating point kept: for the
+  // single-rate PID the gain at which a pole reaches the unit circle is the broken loop's gain-reduction margin.
+  const io::Scenario hover = HoverOperatingPoint(io::LoadScenario(
+      test::SourcePath("config/analysis/hover_paper.yaml"),
+      {{"controller.file=../controllers/cascaded_pid.yaml"}, ""}));
+  const LinearLoop nominal = LineariseLoop(hover);
+  const std::vector<double> f = LogFrequencies(0.05, 50.0, 2000);
+  for (const int channel : {2, 3}) {
+    const LoopMargins margins = MarginsOf(f, BrokenLoopResponse(nominal, channel, f));
+    ASSERT_TRUE(margins.gain_margin_down_db.has_value());
+    const double predicted = std::pow(10.0, *margins.gain_margin_down_db / 20.0);
+    double stable = 1.0, unstable = 0.0;
+    for (int i = 0; i < 40; ++i) {
+      const double mid = 0.5 * (stable + unstable);
+      Eigen::Vector4d gains = Eigen::Vector4d::Ones();
+      gains[channel] = mid;
+      (LargestPoleRadius(WithChannelGains(nominal, gains)) < 1.0 ? stable : unstable) = mid;
+    }
+    EXPECT_NEAR(stable / predicted, 1.0, 2e-3) << channel;
+  }
+}
+
+TEST(LinearLoop, TheActuatorVectorsDiskMarginHoldsForEveryChannelsGainAtOnce) {
+  // The loop broken at all four actuator channels together (Seiler, Packard and Gahinet 2020). Its multiloop disk
+  // margin is a guarantee: any gains inside the disk's range on all four channels at once keep the loop stable, so
+  // every corner of that box just inside it (16) and random points in it have their poles inside the unit circle.
+  // It is at most each channel's own disk margin (one channel perturbed alone is one of its cases) and at least the
+  // coupled margin. And the guarantee is not vacuous: all four gains together just beyond the single-channel
+  // boundaries destabilise the loop.
+  for (const char* controller : {"mpc_backstepping_paper", "cascaded_pid"}) {
+    const io::Scenario hover = HoverOperatingPoint(io::LoadScenario(
+        test::SourcePath("config/analysis/hover_paper.yaml"),
+        {{std::string("controller.file=../controllers/") + controller + ".yaml"}, ""}));
+    const LinearLoop nominal = LineariseLoop(hover);
+    const std::vector<double> f = LogFrequencies(0.05, 20.0, 300);
+    const MultiloopDiskMargin mimo = MultiloopDiskMarginOf(f, ActuatorVectorSensitivity(nominal, f));
+    double smallest_own = 1e300;
+    double boundary = 0.0;  // the highest gain below which one channel alone destabilises the loop
+    for (int channel = 0; channel < 4; ++channel) {
+      const LoopMargins own = MarginsOf(f, BrokenLoopResponse(nominal, channel, f));
+      smallest_own = std::min(smallest_own, own.disk_alpha);
+      if (own.gain_margin_down_db) boundary = std::max(boundary, std::pow(10.0, *own.gain_margin_down_db / 20.0));
+    }
+    std::cout << "[ measured ] " << controller << ": multiloop disk margin " << mimo.alpha << " (gains "
+              << mimo.gain_low << "-" << mimo.gain_high << ", +-" << mimo.phase_deg << " deg at "
+              << mimo.frequency_hz << " Hz), coupled " << mimo.coupled_alpha << ", smallest loop-at-a-time "
+              << smallest_own << "\n";
+    EXPECT_LE(mimo.alpha, smallest_own * (1.0 + 1e-9)) << controller;
+    EXPECT_LE(mimo.coupled_alpha, mimo.alpha * (1.0 + 1e-9)) << controller;
+    ASSERT_GT(mimo.alpha, 0.1) << controller;
+    const double low = mimo.gain_low * 1.001, high = std::min(mimo.gain_high, 50.0) * 0.999;
+    for (int corner = 0; corner < 16; ++corner) {
+      Eigen::Vector4d gains;
+      for (int c = 0; c < 4; ++c) gains[c] = (corner >> c) & 1 ? high : low;
+      EXPECT_LT(LargestPoleRadius(WithChannelGains(nominal, gains)), 1.0) << controller << " corner " << corner;
+    }
+    std::mt19937_64 rng(7);
+    std::uniform_real_distribution<double> log_gain(std::log(low), std::log(high));
+    for (int sample = 0; sample < 20; ++sample) {
+      Eigen::Vector4d gains;
+      for (int c = 0; c < 4; ++c) gains[c] = std::exp(log_gain(rng));
+      EXPECT_LT(LargestPoleRadius(WithChannelGains(nominal, gains)), 1.0) << controller << " sample " << sample;
+    }
+    // Beyond: every channel reduced to just below the highest single-channel gain-reduction boundary.
+    ASSERT_GT(boundary, 0.0) << controller;
+    EXPECT_LT(boundary, mimo.gain_low) << controller;
+    EXPECT_GT(LargestPoleRadius(WithChannelGains(nominal, Eigen::Vector4d::Constant(0.98 * boundary))), 1.0)
+        << controller;
+  }
 }
 
 TEST(LinearLoop, EveryShippedControllerIsStableAtHoverAndItsLimitsAreInactive) {

@@ -88,6 +88,16 @@ LinearLoop LineariseLoop(const io::Scenario& scenario, const LinearisationSettin
 std::vector<std::complex<double>> BrokenLoopResponse(const LinearLoop& loop, int channel,
                                                      std::span<const double> frequency_hz);
 
+/// The input sensitivity S = (I + L)^-1 of the loop broken at the actuator vector (all four channels T_M, T_T, a, b
+/// at once), at each frequency: u = S d for sinusoids d added to the four commands, S = I + T_dc, each entry the
+/// component at d's own frequency of the periodic steady state. Its multiloop disk margin
+/// (analysis/margins.hpp, MultiloopDiskMarginOf) bounds simultaneous gain and phase variations of every channel.
+std::vector<Eigen::MatrixXcd> ActuatorVectorSensitivity(const LinearLoop& loop, std::span<const double> frequency_hz);
+
+/// The loop with each channel's command multiplied by gains[c] where it enters the plant (u = diag(gains) c: the
+/// effectiveness of plant.actuator_effectiveness as a perturbation of this linearisation, the operating point kept).
+LinearLoop WithChannelGains(const LinearLoop& loop, const Eigen::Vector4d& gains);
+
 /// How far a linear model's response is from a measured one: the largest magnitude and phase differences at the
 /// measured frequencies with coherence of at least `min_coherence` within the decade about `crossover_hz` (from
 /// f_c / sqrt(10) to f_c sqrt(10)); `points` is how many such frequencies there were.

@@ -9,6 +9,8 @@
 #include <optional>
 #include <vector>
 
+#include <Eigen/Core>
+
 namespace helitrack::analysis {
 
 struct LoopMargins {
@@ -39,6 +41,36 @@ LoopMargins MarginsOf(const std::vector<double>& frequency_hz, const std::vector
 
 /// The disk's gain and phase ranges of a disk margin alpha (balanced).
 void DiskRanges(double alpha, double* gain_low, double* gain_high, double* phase_deg);
+
+/// The disk margin of a loop broken at several channels at once (Seiler, Packard and Gahinet 2020, section
+/// "Multiple-input, multiple-output systems"): every channel i carries its own factor f_i = (1 + d_i/2) / (1 - d_i/2),
+/// the d_i complex and independent, |d_i| < alpha. With S = (I + L)^-1 the sensitivity at the break, the loop stays
+/// stable for every such set exactly when alpha mu(S - I/2) < 1 at every frequency, mu the structured singular value
+/// for a diagonal complex perturbation. mu is bounded above by min over positive diagonal D of
+/// sigma_max(D (S - I/2) D^-1) (Doyle 1982), exact for up to three channels; so `alpha` here is never larger than
+/// the true margin (a guarantee). `coupled_alpha` is the margin against one full complex matrix perturbation,
+/// 1 / max sigma_max(S - I/2) (the channels perturbed together, cross-coupling included): never above `alpha`.
+/// Perturbing one channel alone is a special case, so `alpha` is at most the smallest loop-at-a-time disk margin.
+struct MultiloopDiskMargin {
+  double alpha = 0.0;
+  double gain_low = 1.0, gain_high = 1.0;  ///< each channel's gain range the disk allows [-]
+  double phase_deg = 0.0;                  ///< each channel's phase range, +- [deg]
+  double frequency_hz = 0.0;               ///< where mu peaks
+  double coupled_alpha = 0.0;
+  double coupled_frequency_hz = 0.0;
+};
+
+/// The multiloop disk margin from the sensitivity S(j w) at the break on a grid (square matrices of one size).
+/// Non-finite points are skipped; throws std::invalid_argument for grids of different lengths, no usable point, or
+/// matrices that are not square of one size.
+MultiloopDiskMargin MultiloopDiskMarginOf(const std::vector<double>& frequency_hz,
+                                          const std::vector<Eigen::MatrixXcd>& sensitivity);
+
+/// The upper bound of the structured singular value of m for a diagonal complex perturbation: min over positive
+/// diagonal D of sigma_max(D m D^-1). log sigma_max(e^X m e^-X) is convex in the diagonal X (Sezginer and Overton
+/// 1990), so a coordinate search on log D finds the minimum; `log_scaling` (size m.rows(), its first entry held at
+/// 0) is the start and returns the minimiser, so that a sweep over frequencies can start each point from the last.
+double StructuredSingularValueUpperBound(const Eigen::MatrixXcd& m, Eigen::VectorXd* log_scaling);
 
 /// The phase of each point unwrapped along the grid [rad].
 std::vector<double> UnwrappedPhase(const std::vector<std::complex<double>>& values);
