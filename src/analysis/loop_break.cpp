@@ -196,7 +196,9 @@ nlohmann::json MarginsToJson(const LoopMargins& m) {
           {"disk_phase_deg", m.disk_phase_deg},
           {"disk_frequency_hz", m.disk_frequency_hz},
           {"peak_sensitivity", m.peak_sensitivity},
-          {"peak_complementary_sensitivity", m.peak_complementary}};
+          {"peak_complementary_sensitivity", m.peak_complementary},
+          {"sensitivity_bandwidth_hz", Optional(m.sensitivity_bandwidth_hz)},
+          {"complementary_bandwidth_hz", Optional(m.complementary_bandwidth_hz)}};
 }
 
 double DefaultChirpMagnitude(InjectionPoint point) {

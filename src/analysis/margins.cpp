@@ -71,6 +71,18 @@ LoopMargins MarginsOf(const std::vector<double>& frequency_hz, const std::vector
       m.disk_frequency_hz = f[k];
     }
   }
+  // Bandwidths: |S| and |T| in dB against -3.01 dB, crossings interpolated in log f.
+  const double half_power_db = Db(std::sqrt(0.5));
+  for (std::size_t k = 0; k + 1 < l.size(); ++k) {
+    const double s0 = Db(std::abs(1.0 / (1.0 + l[k]))) - half_power_db;
+    const double s1 = Db(std::abs(1.0 / (1.0 + l[k + 1]))) - half_power_db;
+    if (!m.sensitivity_bandwidth_hz && s0 < 0.0 && s1 >= 0.0) {
+      m.sensitivity_bandwidth_hz = std::exp(Between(f[k], f[k + 1], s0, s1).log_f);
+    }
+    const double t0 = Db(std::abs(l[k] / (1.0 + l[k]))) - half_power_db;
+    const double t1 = Db(std::abs(l[k + 1] / (1.0 + l[k + 1]))) - half_power_db;
+    if (t0 >= 0.0 && t1 < 0.0) m.complementary_bandwidth_hz = std::exp(Between(f[k], f[k + 1], t0, t1).log_f);
+  }
   m.disk_alpha = worst > 0.0 ? 1.0 / worst : std::numeric_limits<double>::infinity();
   DiskRanges(m.disk_alpha, &m.disk_gain_low, &m.disk_gain_high, &m.disk_phase_deg);
 

@@ -194,6 +194,46 @@ TEST(Margins, TheMultiloopDiskMarginOfDecoupledLoopsIsTheSmallestOfTheirOwn) {
   EXPECT_NEAR(c.gain_low * c.gain_high, 1.0, 1e-12);
 }
 
+TEST(Margins, TheBandwidthsOfAnIntegratorLoopAreItsCrossover) {
+  // L = w_c / s: S = s / (s + w_c) and T = w_c / (s + w_c), so |S| = |T| = 1/sqrt(2) exactly at w_c. A
+  // second-order loop L = w_n^2 / (s (s + 2 zeta w_n)) with little damping: its bandwidths are checked by their
+  // definitions on the closed forms of S and T, and they straddle the crossover (w_B < w_c < w_BT, Skogestad and
+  // Postlethwaite 2.4.5).
+  const double wc = 2.0 * kPi * 1.3;
+  std::vector<double> f;
+  std::vector<C> l;
+  for (const double hz : LogFrequencies(0.01, 100.0, 3000)) {
+    f.push_back(hz);
+    l.push_back(wc / C(0.0, 2.0 * kPi * hz));
+  }
+  const LoopMargins m = MarginsOf(f, l);
+  ASSERT_TRUE(m.sensitivity_bandwidth_hz && m.complementary_bandwidth_hz);
+  EXPECT_NEAR(*m.sensitivity_bandwidth_hz, 1.3, 1e-4);
+  EXPECT_NEAR(*m.complementary_bandwidth_hz, 1.3, 1e-4);
+  const double wn = 2.0 * kPi * 0.8, zeta = 0.3;
+  std::vector<C> second;
+  for (const double hz : f) {
+    const C s(0.0, 2.0 * kPi * hz);
+    second.push_back(wn * wn / (s * (s + 2.0 * zeta * wn)));
+  }
+  const LoopMargins q = MarginsOf(f, second);
+  ASSERT_TRUE(q.sensitivity_bandwidth_hz && q.complementary_bandwidth_hz);
+  const auto s_at = [&](double hz) {
+    const C s(0.0, 2.0 * kPi * hz);
+    return std::abs(s * (s + 2.0 * zeta * wn) / (s * s + 2.0 * zeta * wn * s + wn * wn));
+  };
+  const auto t_at = [&](double hz) {
+    const C s(0.0, 2.0 * kPi * hz);
+    return std::abs(wn * wn / (s * s + 2.0 * zeta * wn * s + wn * wn));
+  };
+  EXPECT_NEAR(s_at(*q.sensitivity_bandwidth_hz), std::sqrt(0.5), 1e-4);
+  EXPECT_NEAR(t_at(*q.complementary_bandwidth_hz), std::sqrt(0.5), 1e-4);
+  // A resonant loop: |S| reaches 1/sqrt(2) before |T| falls to it (w_B < w_c < w_BT).
+  ASSERT_TRUE(q.crossover_hz);
+  EXPECT_LT(*q.sensitivity_bandwidth_hz, *q.crossover_hz);
+  EXPECT_GT(*q.complementary_bandwidth_hz, *q.crossover_hz);
+}
+
 TEST(Margins, DiskRangesOfKnownAlphas) {
   double low = 0.0, high = 0.0, phase = 0.0;
   DiskRanges(0.5, &low, &high, &phase);

@@ -32,6 +32,12 @@ struct LoopMargins {
   double disk_frequency_hz = 0.0;      ///< where max |S - 1/2| is reached
   double peak_sensitivity = 0.0;       ///< max |S|
   double peak_complementary = 0.0;     ///< max |T| = max |L / (1 + L)|
+  /// The loop's bandwidths as Skogestad and Postlethwaite define them (Multivariable Feedback Control, 2.4.5): where
+  /// |S| first rises through 1/sqrt(2) (up to it feedback attenuates a disturbance at the break by at least 3 dB),
+  /// and where |T| last falls through 1/sqrt(2) (up to it the loop follows a command through the break) [Hz]; none
+  /// when the grid holds no such crossing.
+  std::optional<double> sensitivity_bandwidth_hz;
+  std::optional<double> complementary_bandwidth_hz;
 };
 
 /// The margins of L on the grid (frequencies increasing). Crossovers are interpolated between grid points (|L| in
