@@ -66,7 +66,8 @@ def main():
                                 f'{fmt(gain_db[0], ".1f")} / {fmt(gain_db[1], ".1f")}',
                                 fmt(vector.get("disk_phase_deg"), ".1f"), fmt(vector.get("disk_frequency_hz"), ".2f"),
                                 fmt(vector.get("coupled_disk_alpha"), ".3f"),
-                                fmt(min(own) if own else None, ".3f"), edge("gain_low"), edge("gain_high")])
+                                fmt(min(own) if own else None, ".3f"), edge("gain_low"),
+                                edge("gain_low_main_rotor_nominal"), edge("gain_high")])
             poles = doc["linear_model"].get("poles") or []
             oscillatory = [p for p in poles if p["s"] is not None and p["s"][1] > 0.0]
             least = min(oscillatory, key=lambda p: p["damping"]) if oscillatory else None
@@ -96,8 +97,8 @@ def main():
         print("| " + " | ".join(r) + " |")
     print()
     header = ["controller", "force model", "multiloop disk alpha", "gain range dB", "phase +-deg", "at Hz",
-              "coupled alpha", "smallest loop-at-a-time alpha", "nonlinear, all gains at low end",
-              "at high end"]
+              "coupled alpha", "smallest loop-at-a-time alpha", "nonlinear: all four at the low end",
+              "T_T, a, b at the low end", "all four at the high end"]
     print("| " + " | ".join(header) + " |")
     print("|" + "---|" * len(header))
     for r in vector_rows:

@@ -21,6 +21,11 @@ def test_the_linear_and_the_measured_tilt_loop_agree_and_the_loop_is_stable(tmp_
     assert 60.0 < linear["phase_margin_deg"] < 90.0
     assert loop["linear"]["against_measurement"]["max_db"] < 1.0
     assert all(abs(complex(*p["z"])) < 1.0 for p in doc["linear_model"]["poles"])
+    # All four actuator channels at once: the multiloop disk margin is at most each channel's own (1.15 for the
+    # tilt loops, docs/margins.md) and at least the coupled one.
+    vector = doc["linear_model"]["actuator_vector"]
+    assert vector["coupled_disk_alpha"] <= vector["disk_alpha"] <= min(vector["loop_at_a_time_disk_alpha"]) + 1e-9
+    assert 1.0 < vector["disk_alpha"] < 1.3
     assert doc["out_dir"] == str(tmp_path / "a")
     on_disk = json.loads((tmp_path / "a" / "analysis.json").read_text())
     assert on_disk["loops"][0]["linear"]["margins"] == linear

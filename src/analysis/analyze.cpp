@@ -89,14 +89,19 @@ nlohmann::json NonlinearBoundaries(const io::Scenario& hover, const std::vector<
   nlohmann::json b;
   b["delay_at_instability_s"] = Optional(DelayAtInstability(flight, test, s.max_delay_s));
   if (actuator_vector.is_object() && actuator_vector["disk_gain_high"].is_number()) {
+    // The low end also with the main rotor nominal: a large cut of T_M's effectiveness asks more than the thrust
+    // limit for hover (the trim leaves the actuator's range, which no small-signal margin describes).
     nlohmann::json edges = nlohmann::json::object();
-    const std::pair<const char*, double> ends[] = {
-        {"gain_low", actuator_vector["disk_gain_low"].get<double>() * 1.001},
-        {"gain_high", std::min(actuator_vector["disk_gain_high"].get<double>(), s.max_factor) * 0.999}};
-    for (const auto& [name, gain] : ends) {
+    const double low = actuator_vector["disk_gain_low"].get<double>() * 1.001;
+    const double high = std::min(actuator_vector["disk_gain_high"].get<double>(), s.max_factor) * 0.999;
+    const std::pair<const char*, Vec4> ends[] = {{"gain_low", Vec4::Constant(low)},
+                                                 {"gain_high", Vec4::Constant(high)},
+                                                 {"gain_low_main_rotor_nominal", Vec4(1.0, low, low, low)}};
+    for (const auto& [name, gains] : ends) {
       io::Scenario edge = flight;
-      edge.simulation.actuators.effectiveness = Vec4::Constant(gain);
-      edges[name] = {{"effectiveness", gain}, {"stable", FlightIsStable(edge, test)}};
+      edge.simulation.actuators.effectiveness = gains;
+      edges[name] = {{"effectiveness", {gains[0], gains[1], gains[2], gains[3]}},
+                     {"stable", FlightIsStable(edge, test)}};
     }
     b["actuator_vector_disk_edges"] = edges;
   }
