@@ -164,6 +164,9 @@ void ErrorStateEkf::Reset() noexcept {
   new_nis_ = false;
   last_position_innovation_.setZero();
   last_velocity_innovation_.setZero();
+  reset_count_ = 0;
+  position_reset_ned_m_.setZero();
+  velocity_reset_ned_mps_.setZero();
 }
 
 // ---------------------------------------------------------------------------------------------------------------
@@ -250,6 +253,10 @@ void ErrorStateEkf::FeedImu(const ImuSample& sample) noexcept {
   PropagateNominal(previous, sample, settings_.gravity_mps2, &output_state_);
   output_time_s_ = sample.time_s;
   bool fused = false;
+  // A reset is reported to whoever flies the output (EstimatorOutput::reset_count): a reset to GNSS, or the first
+  // GNSS position fused after dead reckoning.
+  const bool was_dead_reckoning = status_ == EstimatorStatus::kDeadReckoning;
+  const long resets_before = counters_.resets, positions_fused_before = counters_.gnss_position_fused;
   while (imu_.Size() > horizon_samples_ + 1) {
     StepFilter(imu_.Front(), imu_.At(1));
     imu_.PopFront();
@@ -260,7 +267,20 @@ void ErrorStateEkf::FeedImu(const ImuSample& sample) noexcept {
     fused = fused || before != counters_.gnss_position_fused + counters_.gnss_velocity_fused +
                                    counters_.heading_fused + counters_.baro_fused + counters_.resets;
   }
-  if (fused) RecomputeOutput();
+  if (fused) {
+    const bool reset = counters_.resets != resets_before ||
+                       (was_dead_reckoning && counters_.gnss_position_fused != positions_fused_before);
+    Vec3 position_before, velocity_before;
+    if (reset) CentreOfMassMotion(output_state_, &position_before, &velocity_before);
+    RecomputeOutput();
+    if (reset) {
+      Vec3 position_after, velocity_after;
+      CentreOfMassMotion(output_state_, &position_after, &velocity_after);
+      position_reset_ned_m_ = position_after - position_before;
+      velocity_reset_ned_mps_ = velocity_after - velocity_before;
+      ++reset_count_;
+    }
+  }
   output_rate_body_radps_ = sample.gyro_radps - output_state_.gyro_bias_radps;
   if (!output_state_.position_ned_m.allFinite() || !filter_state_.attitude.coeffs().allFinite() ||
       !covariance_.allFinite()) {
@@ -775,13 +795,10 @@ EstimatorStatus ErrorStateEkf::Output(EstimatorOutput* out) const noexcept {
   out->status = status_;
   if (!has_output_) return status_;
   const NavigationState& x = output_state_;
-  const Mat3 r = x.attitude.toRotationMatrix();
-  const Vec3 lever = -settings_.imu_position_body_m;  // IMU -> centre of mass
   Measurement& m = out->measurement;
   m.time_s = output_time_s_;
-  m.position_ned_m = x.position_ned_m + r * lever;
-  m.velocity_ned_mps = x.velocity_ned_mps + r * output_rate_body_radps_.cross(lever);
-  m.euler_rad = EulerFromRotation(r);
+  CentreOfMassMotion(x, &m.position_ned_m, &m.velocity_ned_mps);
+  m.euler_rad = EulerFromRotation(x.attitude.toRotationMatrix());
   m.omega_body_radps = output_rate_body_radps_;
   const auto d = covariance_.diagonal().cwiseMax(0.0).cwiseSqrt();
   out->position_sigma_m = d.segment<3>(kP);
@@ -794,7 +811,18 @@ EstimatorStatus ErrorStateEkf::Output(EstimatorOutput* out) const noexcept {
   // its horizon's time (the output runs fusion_horizon_s ahead of it on the IMU alone, as the GNSS fused does).
   out->position_valid = !(status_ == EstimatorStatus::kDeadReckoning &&
                           filter_time_s_ - last_gnss_position_fused_s_ > settings_.dead_reckoning_limit_s);
+  out->reset_count = reset_count_;
+  out->position_reset_ned_m = position_reset_ned_m_;
+  out->velocity_reset_ned_mps = velocity_reset_ned_mps_;
   return status_;
+}
+
+void ErrorStateEkf::CentreOfMassMotion(const NavigationState& x, Vec3* position_ned_m,
+                                       Vec3* velocity_ned_mps) const noexcept {
+  const Mat3 r = x.attitude.toRotationMatrix();
+  const Vec3 lever = -settings_.imu_position_body_m;  // IMU -> centre of mass
+  *position_ned_m = x.position_ned_m + r * lever;
+  *velocity_ned_mps = x.velocity_ned_mps + r * output_rate_body_radps_.cross(lever);
 }
 
 }  // namespace helitrack

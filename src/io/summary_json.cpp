@@ -65,7 +65,17 @@ nlohmann::json MetricsToJson(const RunMetrics& m) {
         {"baro_rejected", c.baro_rejected},
         {"late_dropped", c.late_dropped},
         {"resets", c.resets},
-        {"imu_clipped", c.imu_clipped}};
+        {"imu_clipped", c.imu_clipped},
+        {"position_error_max_m", e.position_error_max_m},
+        {"position_normalised_error_max", e.position_normalised_error_max},
+        {"dead_reckoning_normalised_error_max", e.dead_reckoning_normalised_error_max},
+        {"heading_rms_from_20s_rad", e.heading_rms_from_20s_rad},
+        {"dead_reckoning_first_s", OptionalNumber(e.dead_reckoning_first_s)},
+        {"failsafe_first_s", OptionalNumber(e.failsafe_first_s)},
+        {"failsafe_max_deviation_m", e.failsafe_max_deviation_m},
+        {"gnss_recovery_s", OptionalNumber(e.gnss_recovery_s)},
+        {"gnss_recovery_tilt_step_max_rad", e.gnss_recovery_tilt_step_max_rad},
+        {"gnss_recovery_thrust_step_max_n", e.gnss_recovery_thrust_step_max_n}};
   }
   return j;
 }
@@ -169,6 +179,16 @@ RunMetrics MetricsFromJson(const nlohmann::json& j) {
     c.late_dropped = CountAt(ej, "late_dropped", w);
     c.resets = CountAt(ej, "resets", w);
     c.imu_clipped = CountAt(ej, "imu_clipped", w);
+    e.position_error_max_m = NumberAt(ej, "position_error_max_m", w);
+    e.position_normalised_error_max = NumberAt(ej, "position_normalised_error_max", w);
+    e.dead_reckoning_normalised_error_max = NumberAt(ej, "dead_reckoning_normalised_error_max", w);
+    e.heading_rms_from_20s_rad = NumberAt(ej, "heading_rms_from_20s_rad", w);
+    e.dead_reckoning_first_s = OptionalNumberAt(ej, "dead_reckoning_first_s");
+    e.failsafe_first_s = OptionalNumberAt(ej, "failsafe_first_s");
+    e.failsafe_max_deviation_m = NumberAt(ej, "failsafe_max_deviation_m", w);
+    e.gnss_recovery_s = OptionalNumberAt(ej, "gnss_recovery_s");
+    e.gnss_recovery_tilt_step_max_rad = NumberAt(ej, "gnss_recovery_tilt_step_max_rad", w);
+    e.gnss_recovery_thrust_step_max_n = NumberAt(ej, "gnss_recovery_thrust_step_max_n", w);
     m.estimation = e;
   }
   // A metric added to MetricsToJson must be read here too, or a resumed study would lose it.

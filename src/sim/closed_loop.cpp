@@ -110,6 +110,8 @@ void ClosedLoop::Reset() {
   const RotorInputs applied_trim =
       RotorInputsFromVector(effectiveness.cwiseProduct(RotorInputsAsVector(trim_inputs_)));
   failsafe_.Reset();
+  reset_compensation_.Reset();
+  failsafe_flew_ = false;
   if (sensing_) {
     // The sensor offsets act on the pad before take-off too (its times are negative): a signal that is non-zero
     // there is a bias the filter aligns with, as a real sensor's would be.
@@ -229,6 +231,9 @@ void ClosedLoop::ControllerSample(double t, const Disturbance& wind) {
     measurement.time_s = t;
     // No controller flies a position the estimator has declared invalid: the failsafe's hover instead.
     sample.failsafe = failsafe_.Apply(sample.estimate.position_valid, t, &measurement, &sample.reference);
+    // A reset's step is no motion: the reference takes it, so the controller does not kick on it.
+    reset_compensation_.Apply(sample.estimate, sample.failsafe || failsafe_flew_, t, &sample.reference);
+    failsafe_flew_ = sample.failsafe;
   } else {
     measurement = MeasureState(state_, wind, t);
   }

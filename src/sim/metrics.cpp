@@ -104,6 +104,49 @@ void MetricsAccumulator::Add(const SimulationSample& s) {
     est_dead_reckoning_ += s.estimate.status == EstimatorStatus::kDeadReckoning;
     est_failsafe_ += s.failsafe;
     ++est_count_;
+    AddEstimationEvents(s);
+  }
+  previous_inputs_ = u;
+  has_previous_inputs_ = true;
+}
+
+void MetricsAccumulator::AddEstimationEvents(const SimulationSample& s) {
+  EstimationMetrics& e = est_;
+  const Vec3 error = s.estimate.measurement.position_ned_m - s.state.position_ned_m;
+  e.position_error_max_m = std::max(e.position_error_max_m, error.norm());
+  double normalised = 0.0;
+  for (int i = 0; i < 3; ++i) {
+    const double sigma = s.estimate.position_sigma_m[i];
+    // A filter never reports a zero sigma once aligned; an estimator that does (the truth passed through) is skipped.
+    if (sigma > 0.0) normalised = std::max(normalised, std::abs(error[i]) / sigma);
+  }
+  e.position_normalised_error_max = std::max(e.position_normalised_error_max, normalised);
+  const bool dead_reckoning = s.estimate.status == EstimatorStatus::kDeadReckoning;
+  if (dead_reckoning) {
+    e.dead_reckoning_normalised_error_max = std::max(e.dead_reckoning_normalised_error_max, normalised);
+    if (!e.dead_reckoning_first_s) e.dead_reckoning_first_s = s.time_s;
+  }
+  if (s.time_s >= kHeadingWindowStartS - kTimeSlackS) {
+    const double heading_error = WrapAngle(s.estimate.measurement.euler_rad.z() - s.state.euler_rad.z());
+    est_heading_sq_ += heading_error * heading_error;
+    ++est_heading_count_;
+  }
+  if (s.failsafe) {
+    if (!e.failsafe_first_s) e.failsafe_first_s = s.time_s;
+    e.failsafe_max_deviation_m =
+        std::max(e.failsafe_max_deviation_m, (s.state.position_ned_m - s.reference.position_ned_m).norm());
+  }
+  if (est_was_dead_reckoning_ && s.estimate.status == EstimatorStatus::kOk && !e.gnss_recovery_s)
+    e.gnss_recovery_s = s.time_s;
+  est_was_dead_reckoning_ = dead_reckoning;
+  if (e.gnss_recovery_s && has_previous_inputs_ && s.time_s <= *e.gnss_recovery_s + kRecoveryStepWindowS + kTimeSlackS) {
+    const RotorInputs& u = s.output.inputs;
+    const RotorInputs& v = previous_inputs_;
+    e.gnss_recovery_tilt_step_max_rad = std::max({e.gnss_recovery_tilt_step_max_rad,
+                                                  std::abs(u.tilt_lon_rad - v.tilt_lon_rad),
+                                                  std::abs(u.tilt_lat_rad - v.tilt_lat_rad)});
+    e.gnss_recovery_thrust_step_max_n =
+        std::max(e.gnss_recovery_thrust_step_max_n, std::abs(u.thrust_main_n - v.thrust_main_n));
   }
 }
 
@@ -156,7 +199,8 @@ RunMetrics MetricsAccumulator::Finish(const SimulationResult& result) const {
   m.realtime_factor = result.wall_s > 0.0 ? t_end / result.wall_s : 0.0;
   m.failed = m.failed || !m.all_finite;
   if (result.sensing.active) {
-    EstimationMetrics e;
+    EstimationMetrics e = est_;
+    if (est_heading_count_ > 0) e.heading_rms_from_20s_rad = std::sqrt(est_heading_sq_ / static_cast<double>(est_heading_count_));
     Vec3 position_sq_last = Vec3::Zero();
     long count_last = 0;
     for (const auto& [time_s, error_sq] : est_last_window_) {

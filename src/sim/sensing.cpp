@@ -22,7 +22,8 @@ ErrorStateEkfSettings EkfSettingsFromSensors(const SensorSettings& s, const Sens
   f.imu_position_body_m = installed.imu.position_body_m;
   f.heading = installed.heading.type == HeadingSensorType::kMagnetometer ? HeadingAiding::kMagnetometer
                                                                           : HeadingAiding::kGnssYaw;
-  f.fusion_horizon_s = installed.gnss.latency_s + f.imu_period_s;
+  // The latency the stamps show (sim/sensors.hpp, time_stamp_error_s): the filter knows no other.
+  f.fusion_horizon_s = installed.gnss.latency_s - installed.gnss.time_stamp_error_s + f.imu_period_s;
   // Assumed: the datasheet's figures.
   f.gyro_noise_density_radps_rthz = s.imu.gyro_noise_density_radps_rthz;
   f.accel_noise_density_mps2_rthz = s.imu.accel_noise_density_mps2_rthz;
@@ -52,16 +53,20 @@ std::optional<std::string> ValidateSensingSettings(const SensingSettings& s, dou
 std::optional<std::string> ValidateEkfWithSensors(const ErrorStateEkfSettings& ekf, const SensorSettings& sensors,
                                                   const PlantState& initial_state) {
   const double horizon_capacity_s = (ErrorStateEkf::kImuCapacity - 3) / sensors.imu.rate_hz;
-  if (sensors.gnss.latency_s > horizon_capacity_s)
+  const double stamped_latency_s = sensors.gnss.latency_s - sensors.gnss.time_stamp_error_s;
+  if (stamped_latency_s > horizon_capacity_s)
     return FieldError("sensors.gnss.latency_s",
-                      "at most " + FormatNumber(horizon_capacity_s) + " s (the estimator's IMU ring at sensors.imu.rate_hz)",
-                      sensors.gnss.latency_s);
+                      "at most " + FormatNumber(horizon_capacity_s) +
+                          " s with sensors.gnss.time_stamp_error_s subtracted (the estimator's IMU ring at "
+                          "sensors.imu.rate_hz)",
+                      stamped_latency_s);
   if (const auto error = ValidateErrorStateEkfSettings(ekf)) return "estimator." + *error;
   if (std::abs(ekf.imu_period_s - 1.0 / sensors.imu.rate_hz) > 1e-12)
     return "estimator.imu_period_s must be 1 / sensors.imu.rate_hz";
-  if (ekf.fusion_horizon_s + 1e-12 < sensors.gnss.latency_s && ekf.compensate_gnss_delay)
+  if (ekf.fusion_horizon_s + 1e-12 < stamped_latency_s && ekf.compensate_gnss_delay)
     return FieldError("estimator.fusion_horizon_s",
-                      "at least sensors.gnss.latency_s (" + FormatNumber(sensors.gnss.latency_s) + " s)",
+                      "at least sensors.gnss.latency_s - sensors.gnss.time_stamp_error_s (" +
+                          FormatNumber(stamped_latency_s) + " s)",
                       ekf.fusion_horizon_s);
   // A limit below the GNSS period would declare the position invalid between two solutions received on time.
   if (ekf.dead_reckoning_limit_s < 1.0 / sensors.gnss.rate_hz)
@@ -149,6 +154,7 @@ void SensingLoop::Step(long index, double time_s, const PlantState& state, const
       gnss.position_ned_m += at_validity.gnss_position_ned_m;
       gnss.velocity_ned_mps += at_validity.gnss_velocity_ned_mps;
     }
+    gnss.time_s += settings_.sensors.gnss.time_stamp_error_s;  // what the receiver stamps (0 by default)
     estimator_->FeedGnss(gnss);
   }
   const Mat3 body_to_ned = RotationBodyToNed(state.euler_rad);

@@ -92,6 +92,15 @@ std::optional<std::string> ValidateSensorSettings(const SensorSettings& s, doubl
                                  " s)", rate);
   }
   if (s.gnss.latency_s > 1.0) return FieldError("sensors.gnss.latency_s", "at most 1 s", s.gnss.latency_s);
+  // A stamp after the solution's arrival would be a solution from the future; one more than 1 s early, a clock fault.
+  if (!std::isfinite(s.gnss.time_stamp_error_s))
+    return FieldError("sensors.gnss.time_stamp_error_s", "finite", s.gnss.time_stamp_error_s);
+  if (s.gnss.time_stamp_error_s > s.gnss.latency_s)
+    return FieldError("sensors.gnss.time_stamp_error_s",
+                      "at most sensors.gnss.latency_s (" + FormatNumber(s.gnss.latency_s) + " s)",
+                      s.gnss.time_stamp_error_s);
+  if (s.gnss.time_stamp_error_s < -1.0)
+    return FieldError("sensors.gnss.time_stamp_error_s", "at least -1 s", s.gnss.time_stamp_error_s);
   if (s.gnss.latency_s > 0.0 && IntegerPeriodRatio(s.gnss.latency_s, plant_step_s) == 0)
     return FieldError("sensors.gnss.latency_s", "a whole multiple of plant.step_s (" + FormatNumber(plant_step_s) + " s)",
                       s.gnss.latency_s);

@@ -33,6 +33,16 @@ ReferenceSample Helix(double t) {
   return r;
 }
 
+// A reference's velocity, acceleration and jerk against central differences of the samples at t +- h.
+void ExpectDerivativesAreCentralDifferences(const ReferenceSample& r, const ReferenceSample& plus,
+                                            const ReferenceSample& minus, double h, double tolerance, double t) {
+  EXPECT_LT((r.velocity_ned_mps - (plus.position_ned_m - minus.position_ned_m) / (2 * h)).norm(), tolerance) << t;
+  EXPECT_LT((r.acceleration_ned_mps2 - (plus.velocity_ned_mps - minus.velocity_ned_mps) / (2 * h)).norm(), tolerance)
+      << t;
+  EXPECT_LT((r.jerk_ned_mps3 - (plus.acceleration_ned_mps2 - minus.acceleration_ned_mps2) / (2 * h)).norm(), tolerance)
+      << t;
+}
+
 TEST(PositionFailsafe, HoldsWithZeroHorizontalErrorAndRejoinsWithContinuousDerivatives) {
   constexpr double kDt = 0.01, kInvalidFrom = 5.0, kValidFrom = 12.0;
   constexpr double kFdTolerance = 1e-5;  // central differences at 1 ms on a quintic: O(h^2 |s'''| d)
@@ -75,18 +85,81 @@ TEST(PositionFailsafe, HoldsWithZeroHorizontalErrorAndRejoinsWithContinuousDeriv
         g.Apply(true, tt, &mm, &rr);
         return rr;
       };
-      const ReferenceSample rp = at(t + h), rm = at(t - h);
-      EXPECT_LT((r.velocity_ned_mps - (rp.position_ned_m - rm.position_ned_m) / (2 * h)).norm(), kFdTolerance) << t;
-      EXPECT_LT((r.acceleration_ned_mps2 - (rp.velocity_ned_mps - rm.velocity_ned_mps) / (2 * h)).norm(), kFdTolerance)
-          << t;
-      EXPECT_LT((r.jerk_ned_mps3 - (rp.acceleration_ned_mps2 - rm.acceleration_ned_mps2) / (2 * h)).norm(), kFdTolerance)
-          << t;
+      ExpectDerivativesAreCentralDifferences(r, at(t + h), at(t - h), h, kFdTolerance, t);
     }
     if (t > kValidFrom + PositionFailsafe::kRejoinS + 1e-9) {
       EXPECT_EQ(r.position_ned_m, Helix(t).position_ned_m) << t;  // back on the trajectory
     }
   }
   EXPECT_EQ(f.engagements(), 1);
+}
+
+// ---- a reset taken out of the reference (ResetCompensation) -------------------------------------------------------
+
+TEST(ResetCompensation, ShiftsTheReferenceByTheStepSoTheErrorIsContinuousThenDecaysSmoothly) {
+  constexpr double kDt = 0.02, kResetAt = 3.0;
+  constexpr double kFdTolerance = 1e-5;  // central differences at 1 ms of a quintic times a line: O(h^2)
+  const Vec3 dp(0.4, -0.3, 0.05), dv(0.2, 0.1, -0.05);
+  ResetCompensation c;
+  EstimatorOutput e;
+  e.reset_count = 2;  // resets before the first sample (the alignment's) are no step in flight
+  ReferenceSample r = Helix(0.0);
+  c.Apply(e, false, 0.0, &r);
+  EXPECT_EQ(r.position_ned_m, Helix(0.0).position_ned_m);
+  Vec3 error_before = Vec3::Zero(), velocity_error_before = Vec3::Zero();
+  for (double t = kDt; t < kResetAt + ResetCompensation::kBlendS + 1.0; t += kDt) {
+    // A vehicle exactly on the helix, its estimate off by dp + dv (t - t_reset) after the reset (a step of dp and a
+    // velocity step of dv of the estimate that the truth did not make) is what the controller would fly.
+    const bool after = t >= kResetAt - 1e-9;
+    if (after) {
+      e.reset_count = 3;
+      e.position_reset_ned_m = dp;
+      e.velocity_reset_ned_mps = dv;
+    }
+    ReferenceSample rr = Helix(t);
+    c.Apply(e, false, t, &rr);
+    const Vec3 estimate = Helix(t).position_ned_m + (after ? Vec3(dp + dv * (t - kResetAt)) : Vec3::Zero());
+    const Vec3 velocity = Helix(t).velocity_ned_mps + (after ? dv : Vec3::Zero());
+    if (!after) {
+      EXPECT_EQ(rr.position_ned_m, Helix(t).position_ned_m) << t;
+      error_before = estimate - rr.position_ned_m;
+      velocity_error_before = velocity - rr.velocity_ned_mps;
+    }
+    if (std::abs(t - kResetAt) < 0.5 * kDt) {
+      // The controller's position and velocity errors do not jump, and the reference's acceleration is the helix's.
+      EXPECT_NEAR((estimate - rr.position_ned_m - error_before).norm(), 0.0, 1e-12);
+      EXPECT_NEAR((velocity - rr.velocity_ned_mps - velocity_error_before).norm(), 0.0, 1e-12);
+      EXPECT_NEAR((rr.acceleration_ned_mps2 - Helix(t).acceleration_ned_mps2).norm(), 0.0, 1e-12);
+    }
+    if (after && t > kResetAt + 0.05 && t < kResetAt + ResetCompensation::kBlendS - 0.05) {
+      constexpr double h = 1e-3;
+      const auto at = [&](double tt) {
+        ResetCompensation g = c;
+        ReferenceSample x = Helix(tt);
+        g.Apply(e, false, tt, &x);
+        return x;
+      };
+      ExpectDerivativesAreCentralDifferences(rr, at(t + h), at(t - h), h, kFdTolerance, t);
+    }
+    if (t > kResetAt + ResetCompensation::kBlendS + 1e-9) {
+      EXPECT_EQ(rr.position_ned_m, Helix(t).position_ned_m) << t;  // decayed: the trajectory again
+      EXPECT_EQ(rr.velocity_ned_mps, Helix(t).velocity_ned_mps) << t;
+    }
+  }
+  EXPECT_EQ(c.resets(), 1);
+  // While the failsafe flies (or has just rejoined from the estimate after the step) its horizontal position stands:
+  // the reset shifts the height and the velocity only.
+  ResetCompensation f;
+  EstimatorOutput g;
+  ReferenceSample hold = Helix(0.0);
+  f.Apply(g, true, 0.0, &hold);
+  g.reset_count = 1;
+  g.position_reset_ned_m = dp;
+  g.velocity_reset_ned_mps = dv;
+  hold = Helix(1.0);
+  f.Apply(g, true, 1.0, &hold);
+  EXPECT_NEAR((hold.position_ned_m - Helix(1.0).position_ned_m - Vec3(0.0, 0.0, dp.z())).norm(), 0.0, 1e-12);
+  EXPECT_NEAR((hold.velocity_ned_mps - Helix(1.0).velocity_ned_mps - dv).norm(), 0.0, 1e-12);
 }
 
 // ---- flown -----------------------------------------------------------------------------------------------------
@@ -111,10 +184,12 @@ struct OutageFlight {
   long engagements = 0;
 };
 
-OutageFlight FlyOutage(const std::string& controller, double limit_s) {
+// `extra`: more --set overrides (a seed, a shorter flight).
+OutageFlight FlyOutage(const std::string& controller, double limit_s, const std::vector<std::string>& extra = {}) {
   std::vector<std::string> set = {"sensors.gnss.outage_start_s=" + std::to_string(kOutageStartS),
                                    "sensors.gnss.outage_duration_s=" + std::to_string(kOutageS)};
   if (std::isfinite(limit_s)) set.push_back("estimator.dead_reckoning_limit_s=" + std::to_string(limit_s));
+  set.insert(set.end(), extra.begin(), extra.end());
   const io::Scenario sc =
       io::LoadScenario(test::kRtkScenario, {set, test::SourcePath("config/controllers/" + controller)});
   const auto trajectory = io::MakeTrajectory(sc.trajectory);
@@ -172,7 +247,7 @@ TEST_P(OutageFailsafe, DeadReckonsThenFliesTheFailsafeAtTheLimitWithinItsBoundAn
   double tilt_jump = 0.0, thrust_jump = 0.0;
   for (std::size_t k = 1; k < f.samples.size(); ++k) {
     const double t = f.samples[k].time_s;
-    if (t < recovered - 1e-9 || t > recovered + 1.0) continue;
+    if (t < recovered - 1e-9 || t > recovered + kRecoveryStepWindowS + 1e-9) continue;  // metrics.hpp's window
     const RotorInputs& u = f.samples[k].output.inputs;
     const RotorInputs& v = f.samples[k - 1].output.inputs;
     tilt_jump = std::max({tilt_jump, std::abs(u.tilt_lon_rad - v.tilt_lon_rad), std::abs(u.tilt_lat_rad - v.tilt_lat_rad)});
@@ -180,6 +255,26 @@ TEST_P(OutageFailsafe, DeadReckonsThenFliesTheFailsafeAtTheLimitWithinItsBoundAn
   }
   EXPECT_LT(tilt_jump, kMaxTiltJumpRad);
   EXPECT_LT(thrust_jump, kMaxThrustJumpN);
+  // summary.json's figures of the same flight (sim/metrics.hpp) are these.
+  const EstimationMetrics& e = *f.metrics.estimation;
+  ASSERT_TRUE(e.dead_reckoning_first_s && e.failsafe_first_s && e.gnss_recovery_s);
+  EXPECT_EQ(*e.dead_reckoning_first_s, first_dr);
+  EXPECT_EQ(*e.failsafe_first_s, first_failsafe);
+  EXPECT_EQ(*e.gnss_recovery_s, recovered);
+  EXPECT_EQ(e.gnss_recovery_tilt_step_max_rad, tilt_jump);
+  EXPECT_EQ(e.gnss_recovery_thrust_step_max_n, thrust_jump);
+  double deviation = 0.0, worst_normalised = 0.0;
+  for (const SimulationSample& s : f.samples) {
+    if (s.failsafe) deviation = std::max(deviation, (s.state.position_ned_m - s.reference.position_ned_m).norm());
+    if (s.estimate.status == EstimatorStatus::kDeadReckoning)
+      worst_normalised = std::max(worst_normalised, ((s.estimate.measurement.position_ned_m - s.state.position_ned_m)
+                                                         .cwiseQuotient(s.estimate.position_sigma_m))
+                                                        .cwiseAbs()
+                                                        .maxCoeff());
+  }
+  EXPECT_EQ(e.failsafe_max_deviation_m, deviation);
+  EXPECT_DOUBLE_EQ(e.dead_reckoning_normalised_error_max, worst_normalised);
+  EXPECT_GT(worst_normalised, 0.5);  // the dead reckoning's error is of the order of its sigma, not zero
   double sq = 0.0;
   int n = 0;
   for (const SimulationSample& s : f.samples)
@@ -209,6 +304,70 @@ TEST(OutageFailsafe, WithoutALimitThePositionStaysValidAndNoFailsafeFlies) {
   }
   EXPECT_EQ(f.engagements, 0);
 }
+
+// Recovery without a kick, over seeds: when GNSS returns the filter's first fix corrects the dead-reckoned position
+// and velocity at once (a reset, EstimatorOutput::reset_count), and the closed loop takes the step out of the
+// reference (ResetCompensation). Measured with the step flown into the controller instead (the compensation
+// removed): a tilt step of 0.1-0.2 rad at recovery (docs/sensing.md, "Over seeds"). The flight ends 2 s after the
+// recovery; seeds 1-6 (2 in the sanitizer build, ~5x slower).
+#if defined(HELITRACK_TEST_SANITIZED)
+constexpr int kRecoverySeeds = 2;
+#else
+constexpr int kRecoverySeeds = 6;
+#endif
+constexpr double kRecoveryFlightS = kOutageStartS + kOutageS + 2.0;
+// The command's largest change per controller sample within 1 s of recovery, for the flight with the failsafe and
+// without a limit (dead reckoning flown, the position step taken out too). Stated from the measured 20-seed figures
+// (docs/sensing.md) with a margin; with the compensation removed, the 6 seeds' largest is several times above.
+constexpr double kMaxRecoveryTiltStepRad = 0.08;
+// The reported step against the estimate's own step at the reset sample less the truth's over that sample: what
+// is left is one controller period of the estimate's motion error, millimetres.
+constexpr double kResetStepToleranceM = 0.01, kResetVelocityStepToleranceMps = 0.05;
+
+class OutageRecovery : public ::testing::TestWithParam<double> {};
+
+TEST_P(OutageRecovery, TheFirstFixAfterTheOutageIsAResetTheControllerDoesNotKickOn) {
+  const double limit_s = GetParam();
+  double worst = 0.0;
+  for (int seed = 1; seed <= kRecoverySeeds; ++seed) {
+    const OutageFlight f = FlyOutage("mpc_backstepping_tuned.yaml", limit_s,
+                                     {"sensors.seed=" + std::to_string(seed),
+                                      "duration_s=" + std::to_string(kRecoveryFlightS)});
+    ASSERT_TRUE(f.metrics.estimation);
+    const EstimationMetrics& e = *f.metrics.estimation;
+    ASSERT_TRUE(e.gnss_recovery_s) << seed;
+    EXPECT_GT(*e.gnss_recovery_s, kOutageStartS + kOutageS) << seed;
+    EXPECT_LT(*e.gnss_recovery_s, kOutageStartS + kOutageS + kHorizonS + 2 * kGnssPeriodS) << seed;
+    // Exactly one reset, at the recovery, and its reported step is the estimate's jump there.
+    int resets = 0;
+    for (std::size_t k = 1; k < f.samples.size(); ++k) {
+      const SimulationSample& s = f.samples[k];
+      const SimulationSample& p = f.samples[k - 1];
+      if (s.estimate.reset_count == p.estimate.reset_count) continue;
+      ++resets;
+      EXPECT_NEAR(s.time_s, *e.gnss_recovery_s, 1e-9) << seed;
+      const Vec3 jump = (s.estimate.measurement.position_ned_m - p.estimate.measurement.position_ned_m) -
+                        (s.state.position_ned_m - p.state.position_ned_m);
+      const Vec3 velocity_jump = (s.estimate.measurement.velocity_ned_mps - p.estimate.measurement.velocity_ned_mps) -
+                                 (s.ground_velocity_ned_mps - p.ground_velocity_ned_mps);
+      EXPECT_LT((jump - s.estimate.position_reset_ned_m).norm(), kResetStepToleranceM) << seed;
+      EXPECT_LT((velocity_jump - s.estimate.velocity_reset_ned_mps).norm(), kResetVelocityStepToleranceMps) << seed;
+      EXPECT_GT(s.estimate.position_reset_ned_m.norm(), 10 * kResetStepToleranceM) << seed;  // a real step
+    }
+    EXPECT_EQ(resets, 1) << seed;
+    EXPECT_LT(e.gnss_recovery_tilt_step_max_rad, kMaxRecoveryTiltStepRad) << seed;
+    worst = std::max(worst, e.gnss_recovery_tilt_step_max_rad);
+  }
+  std::printf("[ figures ] limit %g s: largest tilt step within 1 s of recovery over %d seeds %.4f rad\n", limit_s,
+              kRecoverySeeds, worst);
+}
+
+INSTANTIATE_TEST_SUITE_P(SensingScenario, OutageRecovery,
+                         ::testing::Values(kLimitS, std::numeric_limits<double>::infinity()),
+                         [](const ::testing::TestParamInfo<double>& info) {
+                           return std::isfinite(info.param) ? std::string("WithTheFailsafe")
+                                                            : std::string("DeadReckoningFlown");
+                         });
 
 }  // namespace
 }  // namespace helitrack

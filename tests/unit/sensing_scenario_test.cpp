@@ -105,6 +105,38 @@ TEST(SensingScenario, BadInputNamesTheKey) {
   EXPECT_NE(limit.output.find("estimator.dead_reckoning_limit_s"), std::string::npos) << limit.output;
 }
 
+// Every noise figure the filter assumes (estimator.*), negative or not a finite number, is refused naming its key and
+// where it came from; so is a GNSS time stamp error the filter could not be run on (sim/sensors.hpp).
+TEST(SensingScenario, EveryAssumedNoiseFigureNegativeOrNotFiniteNamesItsKey) {
+  const char* scalars[] = {"gyro_noise_density_radps_rthz", "accel_noise_density_mps2_rthz",
+                           "gyro_bias_random_walk_radps_rts", "accel_bias_random_walk_mps2_rts",
+                           "accel_bias_initial_sigma_mps2", "magnetometer_sigma_t", "hard_iron_sigma_t",
+                           "yaw_sigma_rad", "baro_sigma_m", "baro_drift_random_walk_mrts"};
+  for (const std::string key : scalars) {
+    const std::string name = "estimator." + key;
+    const std::string place = " (from --set " + name + ")";
+    EXPECT_EQ(LoadError(name + "=-1"), name + " must be non-negative, got -1" + place);
+    for (const std::string bad : {".nan", ".inf", "-.inf"})
+      EXPECT_EQ(LoadError(name + "=" + bad), name + " must be a finite number, got '" + bad + "'" + place);
+    EXPECT_EQ(LoadError(name + "=0"), "") << name;  // an ideal sensor is a figure the filter can take
+  }
+  for (const std::string key : {"gnss_position_sigma_m", "gnss_velocity_sigma_mps"}) {
+    const std::string name = "estimator." + key;
+    EXPECT_EQ(LoadError(name + "=[0.01, -1, 0.02]"), name + " must be non-negative, got -1 (from --set " + name + ")");
+    EXPECT_EQ(LoadError(name + "=[0.01, .nan, 0.02]").rfind(name, 0), 0u) << LoadError(name + "=[0.01, .nan, 0.02]");
+  }
+  // The stamp: no later than the arrival (0.11 s after validity with the rtk receiver), no more than 1 s early.
+  EXPECT_EQ(LoadError("sensors.gnss.time_stamp_error_s=0.2"),
+            "sensors.gnss.time_stamp_error_s must be at most sensors.gnss.latency_s (0.11 s), got 0.2 (from --set "
+            "sensors.gnss.time_stamp_error_s)");
+  EXPECT_NE(LoadError("sensors.gnss.time_stamp_error_s=-2").find("sensors.gnss.time_stamp_error_s must be at least -1"),
+            std::string::npos);
+  EXPECT_NE(LoadError("sensors.gnss.time_stamp_error_s=.nan").find("sensors.gnss.time_stamp_error_s must be a finite"),
+            std::string::npos);
+  EXPECT_EQ(LoadError("sensors.gnss.time_stamp_error_s=0.05"), "");
+  EXPECT_EQ(LoadError("sensors.gnss.time_stamp_error_s=-0.05"), "");
+}
+
 // The whole 40 s flights of the RTK scenarios, gust included, with both controllers on the same sensor seed
 // (docs/sensing.md, "Closed loop on estimated state"): the filter adds what the IMU knows (estimate below 1 cm and
 // below the raw GNSS error on every axis), the vehicle tracks the truth to 2 cm over the last 10 s, every input

@@ -7,12 +7,15 @@
 #include <array>
 #include <cmath>
 #include <cstdint>
+#include <memory>
 #include <string>
+#include <utility>
 #include <vector>
 
 #include "helitrack/math/chi_square.hpp"
 #include "helitrack/math/rk4.hpp"
 #include "helitrack/model/trim.hpp"
+#include "helitrack/sim/sensing.hpp"
 #include "helitrack/sim/sensor_profiles.hpp"
 #include "helitrack/sim/sensors.hpp"
 #include "sensing_test_util.hpp"
@@ -250,6 +253,58 @@ double PooledAutocorrelation(const std::vector<Vec3>& e, const Vec3& sigma, int 
 // independent axes pooled): Bartlett's formula for AR(1), Var r_m = [(1 + phi^2)(1 - phi^2m) / (1 - phi^2) -
 // 2 m phi^2m] / N, and Var s^2 = 2 sigma^4 (1 + phi^2) / (1 - phi^2) / N, each divided by 3, at 3.29 sigma (99.9 %).
 // Without a correlation time (the profile's default) the error is white: r_1 within 3.29 / sqrt(3 N) of 0.
+// Records when each GNSS solution reaches the estimator and what time of validity it is stamped with.
+class GnssStampRecorder final : public StateEstimator {
+ public:
+  GnssStampRecorder(const double* now_s, std::vector<std::pair<double, double>>* fed) : now_s_(now_s), fed_(fed) {}
+  void Reset() noexcept override {}
+  void FeedImu(const ImuSample&) noexcept override {}
+  void FeedGnss(const GnssSample& sample) noexcept override { fed_->emplace_back(*now_s_, sample.time_s); }
+  void FeedMagnetometer(const MagnetometerSample&) noexcept override {}
+  void FeedYaw(const YawSample&) noexcept override {}
+  void FeedBaro(const BaroSample&) noexcept override {}
+  EstimatorStatus Output(EstimatorOutput* output) const noexcept override {
+    *output = EstimatorOutput{};
+    return output->status;
+  }
+  const EstimatorCounters& counters() const noexcept override { return counters_; }
+
+ private:
+  const double* now_s_;
+  std::vector<std::pair<double, double>>* fed_;
+  EstimatorCounters counters_;
+};
+
+// A GNSS time stamp error (GnssSensorSettings::time_stamp_error_s) moves the stamp the estimator is given, not the
+// arrival: solutions valid at k / 10 Hz still arrive one latency (0.11 s) later, stamped 0.05 s late; the filter's
+// horizon covers the latency the stamps show (0.06 s) plus one IMU period.
+TEST(Sensors, AGnssTimeStampErrorShiftsTheStampNotTheArrival) {
+  constexpr double kStep = 0.001, kStampError = 0.05;
+  SensingSettings settings;
+  settings.sensors = RtkSensorProfile();
+  settings.sensors.gnss.time_stamp_error_s = kStampError;
+  double now = 0.0;
+  std::vector<std::pair<double, double>> fed;
+  settings.make_estimator = [&]() { return std::make_unique<GnssStampRecorder>(&now, &fed); };
+  SensingLoop loop(settings, kStep, kG);
+  const PlantState at_rest{};
+  for (long j = 0; j < 2000; ++j) {
+    now = static_cast<double>(j) * kStep;
+    loop.Step(j, now, at_rest, Disturbance{}, &at_rest);
+  }
+  ASSERT_GE(fed.size(), 18u);
+  const double latency = settings.sensors.gnss.latency_s;
+  for (const auto& [arrival, stamp] : fed) {
+    const double validity = stamp - kStampError;
+    EXPECT_NEAR(arrival - validity, latency, 1e-9) << stamp;
+    EXPECT_NEAR(validity * settings.sensors.gnss.rate_hz, std::round(validity * settings.sensors.gnss.rate_hz), 1e-6);
+  }
+  const SensorSettings datasheet = RtkSensorProfile();
+  EXPECT_NEAR(EkfSettingsFromSensors(datasheet, settings.sensors, kG).fusion_horizon_s,
+              latency - kStampError + 1.0 / datasheet.imu.rate_hz, 1e-12);
+  EXPECT_NEAR(EkfSettingsFromSensors(datasheet, kG).fusion_horizon_s, latency + 1.0 / datasheet.imu.rate_hz, 1e-12);
+}
+
 TEST(GnssSensor, GaussMarkovErrorHasExponentialAutocorrelationAndTheProfileSigma) {
   constexpr int kSolutions = 100000;
   constexpr double kBound = 3.29;  // two-sided 99.9 %

@@ -254,6 +254,8 @@ class ErrorStateEkf final : public StateEstimator {
                    double* nis) noexcept;
   void InjectError(const Eigen::Matrix<double, kErrorStates, 1>& dx, const Vec3& hard_iron_dx) noexcept;
   void RecomputeOutput() noexcept;
+  /// The output's position and ground velocity at the centre of mass (the measurement's) of a nominal state.
+  void CentreOfMassMotion(const NavigationState& x, Vec3* position_ned_m, Vec3* velocity_ned_mps) const noexcept;
   [[nodiscard]] Vec3 BodyRateAt(const ImuSample& s, const NavigationState& x) const;
 
   ErrorStateEkfSettings settings_;
@@ -293,6 +295,10 @@ class ErrorStateEkf final : public StateEstimator {
   bool new_nis_ = false;
   Vec3 last_position_innovation_ = Vec3::Zero();
   Vec3 last_velocity_innovation_ = Vec3::Zero();
+  // EstimatorOutput's reset count and the last reset's steps.
+  long reset_count_ = 0;
+  Vec3 position_reset_ned_m_ = Vec3::Zero();
+  Vec3 velocity_reset_ned_mps_ = Vec3::Zero();
 };
 
 }  // namespace helitrack

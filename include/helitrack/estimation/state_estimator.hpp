@@ -102,6 +102,14 @@ struct EstimatorOutput {
   /// and horizontal velocity are not to be flown on, the sigmas above say how far they have drifted. The attitude,
   /// rates and the baro-aided height stay usable.
   bool position_valid = true;
+  /// Steps of the estimate that are no motion of the vehicle, for whoever flies it to take out (PX4 EKF2's
+  /// xy_reset_counter / delta_xy and vxy_reset_counter / delta_vxy in vehicle_local_position, which its position
+  /// controller adds to its setpoints): a reset to GNSS after persistent rejection, and the first GNSS position
+  /// fused after dead reckoning, which corrects at once what the dead reckoning accumulated. Counted since Reset;
+  /// the deltas are the last one's steps of measurement.position_ned_m and velocity_ned_mps [m], [m/s].
+  long reset_count = 0;
+  Vec3 position_reset_ned_m = Vec3::Zero();
+  Vec3 velocity_reset_ned_mps = Vec3::Zero();
 };
 
 /// A state estimator. Every Feed/Output call never allocates and never throws. Measurements may be fed in any

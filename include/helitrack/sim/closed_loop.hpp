@@ -169,6 +169,8 @@ class ClosedLoop {
 
   std::optional<SensingLoop> sensing_;
   PositionFailsafe failsafe_;
+  ResetCompensation reset_compensation_;  ///< the estimator's resets taken out of what the controller sees
+  bool failsafe_flew_ = false;            ///< at the previous controller sample
   DrydenTurbulence turbulence_;
   Vec3 turbulence_ned_ = Vec3::Zero();
   long next_turbulence_step_ = 0;

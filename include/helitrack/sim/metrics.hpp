@@ -31,7 +31,30 @@ struct EstimationMetrics {
   double dead_reckoning_fraction = 0.0;    ///< of controller samples
   double failsafe_fraction = 0.0;          ///< of controller samples flown by the position failsafe
   long failsafe_engagements = 0;           ///< times the position failsafe engaged
+  // How far the estimate may be trusted and how the loop lives through an outage (docs/sensing.md, "Over seeds").
+  double position_error_max_m = 0.0;       ///< largest |estimate - truth| of the position
+  /// Largest |e_i| / sigma_i over the samples and the NED axes: the error against the 1-sigma the estimator reported.
+  double position_normalised_error_max = 0.0;
+  /// The same over the samples the estimator reported dead reckoning (0 when it never did).
+  double dead_reckoning_normalised_error_max = 0.0;
+  /// RMS of the wrapped yaw error from kHeadingWindowStartS on (0 when the run is shorter) [rad].
+  double heading_rms_from_20s_rad = 0.0;
+  std::optional<double> dead_reckoning_first_s;  ///< first sample reported dead reckoning; none if never
+  std::optional<double> failsafe_first_s;        ///< first sample the position failsafe flew; none if never
+  double failsafe_max_deviation_m = 0.0;         ///< largest |truth - reference| while the failsafe flew
+  /// The first sample reported ok again after dead reckoning (GNSS fused again); none if it never recovered.
+  std::optional<double> gnss_recovery_s;
+  /// The command's largest change from one controller sample to the next over [recovery, recovery + 1 s]: rotor
+  /// tilts a, b [rad] and main thrust [N]; 0 without a recovery.
+  double gnss_recovery_tilt_step_max_rad = 0.0;
+  double gnss_recovery_thrust_step_max_n = 0.0;
 };
+
+/// The heading error's window of EstimationMetrics::heading_rms_from_20s_rad: from 20 s on, after the alignment's
+/// heading error (and a hard iron being learnt) has settled [s].
+inline constexpr double kHeadingWindowStartS = 20.0;
+/// The window after GNSS recovery over which the command's steps are measured [s].
+inline constexpr double kRecoveryStepWindowS = 1.0;
 
 struct RunMetrics {
   double rms_pos_error_m = 0.0;
@@ -93,6 +116,8 @@ class MetricsAccumulator {
   RunMetrics Finish(const SimulationResult& result) const;
 
  private:
+  void AddEstimationEvents(const SimulationSample& sample);  ///< EstimationMetrics' maxima and event times
+
   HelicopterParameters params_;
   GustSettings gust_;
   RunMetrics m_;
@@ -110,6 +135,12 @@ class MetricsAccumulator {
   double est_velocity_sq_ = 0.0, est_attitude_sq_ = 0.0;
   long est_count_ = 0, est_dead_reckoning_ = 0, est_failsafe_ = 0;
   std::deque<std::pair<double, Vec3>> est_last_window_;  ///< (time, per-axis position error^2) of the last 10 s
+  double est_heading_sq_ = 0.0;
+  long est_heading_count_ = 0;
+  bool est_was_dead_reckoning_ = false;
+  bool has_previous_inputs_ = false;
+  RotorInputs previous_inputs_;
+  EstimationMetrics est_;  ///< the maxima and event times above, filled as the samples arrive
 };
 
 }  // namespace helitrack

@@ -14,6 +14,7 @@
 // whose first and second derivatives vanish at both ends: the position error, the reference velocity and
 // acceleration are continuous at recovery, so the command does not kick.
 #include "helitrack/control/reference.hpp"
+#include "helitrack/estimation/state_estimator.hpp"
 #include "helitrack/model/measurement.hpp"
 
 namespace helitrack {
@@ -44,6 +45,39 @@ class PositionFailsafe {
   ReferenceSample hold_;      ///< the hover flown while engaged
   Vec3 rejoin_from_ned_m_ = Vec3::Zero();
   double rejoin_start_s_ = 0.0;
+};
+
+/// What the closed loop does with an estimator's reset (EstimatorOutput::reset_count, position_reset_ned_m,
+/// velocity_reset_ned_mps), as PX4's position controller does with EKF2's reset counters: the reference is shifted
+/// by the step, so the error the controller sees does not jump and it does not kick; the shift then decays to zero
+/// over kBlendS, o(t) = (dp + dv (t - t0)) (1 - s((t - t0) / kBlendS)) with the quintic s: at t0 the shift is dp with
+/// the rate dv and no acceleration, at the end zero with its first two derivatives. The vehicle is thus brought back
+/// onto its reference as smoothly as the rejoin, not in one sample.
+/// The failsafe (PositionFailsafe) defines the horizontal position error itself while it flies and at its rejoin,
+/// which starts from the estimate after the step: a reset then shifts the velocity alone.
+class ResetCompensation {
+ public:
+  /// The shift's decay: about the outer loop's settling time (docs/sensing.md) [s].
+  static constexpr double kBlendS = 3.0;
+
+  void Reset() noexcept { *this = ResetCompensation{}; }
+
+  /// Adds the shift of the resets seen so far to `reference` at time_s (position, velocity, acceleration, jerk).
+  /// `failsafe_flies`: the failsafe flew this sample or the previous one (its horizontal position stands). Never
+  /// allocates, never throws.
+  void Apply(const EstimatorOutput& estimate, bool failsafe_flies, double time_s, ReferenceSample* reference) noexcept;
+
+  /// Resets taken out since Reset.
+  [[nodiscard]] long resets() const noexcept { return resets_; }
+
+ private:
+  bool has_count_ = false;
+  long last_count_ = 0;
+  long resets_ = 0;
+  bool active_ = false;
+  Vec3 shift_ned_m_ = Vec3::Zero();      ///< dp of the blend under way
+  Vec3 shift_rate_ned_mps_ = Vec3::Zero();  ///< dv
+  double start_s_ = 0.0;
 };
 
 }  // namespace helitrack

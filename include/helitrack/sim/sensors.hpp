@@ -37,6 +37,11 @@ struct ImuSensorSettings {
 struct GnssSensorSettings {
   double rate_hz = 10.0;
   double latency_s = 0.1;  ///< delivered this long after its time of validity [s]
+  /// The time of validity each solution is stamped with minus the true one: 0 for a receiver whose delay is known
+  /// exactly; 0.05 is a solution 0.05 s older than stamped, as with PX4's EKF2_GPS_DELAY set 0.05 s short of the
+  /// true latency. The filter, which fuses at the stamp, is never told it; its horizon covers the latency the stamps
+  /// show, latency_s - time_stamp_error_s (at least 0) [s].
+  double time_stamp_error_s = 0.0;
   /// Position error 1-sigma per NED axis, in the nominal fix [m]: white, or a first-order Gauss-Markov process
   /// of this steady-state sigma (correlation_time_s).
   Vec3 position_sigma_m = Vec3::Zero();

@@ -7,9 +7,20 @@
 namespace helitrack {
 
 double QuinticBlend(double u, double* slope) noexcept {
+  const QuinticBlendRates b = QuinticBlendAt(u, 1.0);
+  *slope = b.ds;
+  return b.s;
+}
+
+QuinticBlendRates QuinticBlendAt(double u, double duration_s) noexcept {
   const double c = std::clamp(u, 0.0, 1.0);
-  *slope = (u <= 0.0 || u >= 1.0) ? 0.0 : 30.0 * c * c * (1.0 - c) * (1.0 - c);
-  return c * c * c * (10.0 - 15.0 * c + 6.0 * c * c);
+  QuinticBlendRates b;
+  b.s = c * c * c * (10.0 - 15.0 * c + 6.0 * c * c);
+  if (u <= 0.0 || u >= 1.0) return b;
+  b.ds = 30.0 * c * c * (1.0 - c) * (1.0 - c) / duration_s;
+  b.dds = 60.0 * c * (1.0 - c) * (1.0 - 2.0 * c) / (duration_s * duration_s);
+  b.ddds = 60.0 * (1.0 - 6.0 * c + 6.0 * c * c) / (duration_s * duration_s * duration_s);
+  return b;
 }
 
 std::optional<std::string> ValidateYawSettings(const YawSettings& s) {

@@ -36,6 +36,7 @@ void ReadGnss(ConfigReader r, GnssSensorSettings* g) {
       throw ConfigError(FieldError(r.Path("correlation_time_s"), "positive (leave it out for white noise)",
                                    g->correlation_time_s));
   }
+  r.Read("time_stamp_error_s", &g->time_stamp_error_s);  // signed: ValidateSensorSettings bounds it
   r.ReadEnum("fix_type", &g->fix_type, fix_types);
   ReadWindowStart(r, "fix_loss_start_s", &g->fix_loss_start_s);
   r.ReadEnum("fix_loss_fix_type", &g->fix_loss_fix_type, fix_types);

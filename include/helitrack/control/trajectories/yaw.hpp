@@ -56,4 +56,11 @@ class YawedTrajectory final : public Trajectory {
 /// The quintic blend s(u) = 10u^3 - 15u^4 + 6u^5 from 0 to 1 over [0, 1] (zero slope and curvature at both ends).
 double QuinticBlend(double u, double* slope) noexcept;
 
+/// The same blend run over `duration_s`, u = t / duration_s, and its first three time derivatives (ds = ds/dt, ...);
+/// 0 before u = 0 and 1 after u = 1, every derivative zero there.
+struct QuinticBlendRates {
+  double s = 0.0, ds = 0.0, dds = 0.0, ddds = 0.0;
+};
+QuinticBlendRates QuinticBlendAt(double u, double duration_s) noexcept;
+
 }  // namespace helitrack
