@@ -316,10 +316,13 @@ constexpr int kRecoverySeeds = 2;
 constexpr int kRecoverySeeds = 6;
 #endif
 constexpr double kRecoveryFlightS = kOutageStartS + kOutageS + 2.0;
-// The command's largest change per controller sample within 1 s of recovery, for the flight with the failsafe and
-// without a limit (dead reckoning flown, the position step taken out too). Stated from the measured 20-seed figures
-// (docs/sensing.md) with a margin; with the compensation removed, the 6 seeds' largest is several times above.
-constexpr double kMaxRecoveryTiltStepRad = 0.08;
+// The command's largest change per controller sample within 1 s of recovery. With the failsafe: stated from the
+// measured 20-seed figures (docs/sensing.md, 0.048 rad at p90) with a margin. Without a limit the dead-reckoned
+// position (1.7-2.8 m off by then) is flown, and the reference, shifted by the reset, brings the vehicle back over
+// ResetCompensation::kBlendS: its outer loop's 10 Hz steps while it accelerates back are up to 0.093 rad over the
+// 6 seeds, the bound 0.15 rad. With the compensation removed both are far above (docs/sensing.md).
+constexpr double kMaxRecoveryTiltStepWithFailsafeRad = 0.08;
+constexpr double kMaxRecoveryTiltStepDeadReckoningFlownRad = 0.15;
 // The reported step against the estimate's own step at the reset sample less the truth's over that sample: what
 // is left is one controller period of the estimate's motion error, millimetres.
 constexpr double kResetStepToleranceM = 0.01, kResetVelocityStepToleranceMps = 0.05;
@@ -355,7 +358,9 @@ TEST_P(OutageRecovery, TheFirstFixAfterTheOutageIsAResetTheControllerDoesNotKick
       EXPECT_GT(s.estimate.position_reset_ned_m.norm(), 10 * kResetStepToleranceM) << seed;  // a real step
     }
     EXPECT_EQ(resets, 1) << seed;
-    EXPECT_LT(e.gnss_recovery_tilt_step_max_rad, kMaxRecoveryTiltStepRad) << seed;
+    EXPECT_LT(e.gnss_recovery_tilt_step_max_rad, std::isfinite(limit_s) ? kMaxRecoveryTiltStepWithFailsafeRad
+                                                                         : kMaxRecoveryTiltStepDeadReckoningFlownRad)
+        << seed;
     worst = std::max(worst, e.gnss_recovery_tilt_step_max_rad);
   }
   std::printf("[ figures ] limit %g s: largest tilt step within 1 s of recovery over %d seeds %.4f rad\n", limit_s,

@@ -127,8 +127,8 @@ TEST(SensingScenario, EveryAssumedNoiseFigureNegativeOrNotFiniteNamesItsKey) {
   }
   // The stamp: no later than the arrival (0.11 s after validity with the rtk receiver), no more than 1 s early.
   EXPECT_EQ(LoadError("sensors.gnss.time_stamp_error_s=0.2"),
-            "sensors.gnss.time_stamp_error_s must be at most sensors.gnss.latency_s (0.11 s), got 0.2 (from --set "
-            "sensors.gnss.time_stamp_error_s)");
+            "sensors.gnss.time_stamp_error_s must be at most sensors.gnss.latency_s (0.11 s), got 0.2 "
+            "(sensors.gnss.time_stamp_error_s: from --set sensors.gnss.time_stamp_error_s)");
   EXPECT_NE(LoadError("sensors.gnss.time_stamp_error_s=-2").find("sensors.gnss.time_stamp_error_s must be at least -1"),
             std::string::npos);
   EXPECT_NE(LoadError("sensors.gnss.time_stamp_error_s=.nan").find("sensors.gnss.time_stamp_error_s must be a finite"),
