@@ -31,7 +31,7 @@ struct EstimationMetrics {
   double dead_reckoning_fraction = 0.0;    ///< of controller samples
   double failsafe_fraction = 0.0;          ///< of controller samples flown by the position failsafe
   long failsafe_engagements = 0;           ///< times the position failsafe engaged
-  // How far the estimate may be trusted and how the loop lives through an outage (docs/sensing.md, "Over seeds").
+  // How far the estimate may be trusted and how the loop lives through an outage (docs/sensing.md, "Closed loop on estimated state, over seeds").
   double position_error_max_m = 0.0;       ///< largest |estimate - truth| of the position
   /// Largest |e_i| / sigma_i over the samples and the NED axes: the error against the 1-sigma the estimator reported.
   double position_normalised_error_max = 0.0;
