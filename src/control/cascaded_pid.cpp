@@ -164,7 +164,18 @@ ControlStatus CascadedPid::Step(const Measurement& m, const ReferenceSample& ref
   previous_rate_error_ = rate_error;
   has_previous_ = true;
   const Vec3& inertia = params_.inertia_diag_kgm2;
-  const Vec3 angular_accel_sp = s.rate_ff.cwiseProduct(rate_sp) + s.rate_p.cwiseProduct(rate_error) + rate_integral_ +
+  // The rate feed-forward holds a rate against the rotor's flapping damping; where the plant damps less than it
+  // assumes (eq 10's plant has no flapping), it drives the rate past the setpoint: the steady rate is
+  // (rate_ff + rate_p) / rate_p times the setpoint (6 in roll, 3.5 in pitch), and after a large transient (a
+  // 165-degree turn of the nose) the input saturates and the attitude loop cannot brake: a limit cycle of +-1.1 rad
+  // in pitch at 8 rad/s (docs/comparison.md). An axis whose measured rate is beyond kRunawayFactor times its limit
+  // drops the feed-forward, so the P term alone brakes it. Healthy flights stay below (the paper helix's start
+  // transient peaks at 3.6 rad/s, 1.2 times the limit): there the law is unchanged.
+  constexpr double kRunawayFactor = 1.5;
+  Vec3 rate_ff = s.rate_ff;
+  for (int i = 0; i < 3; ++i)
+    if (std::abs(m.omega_body_radps[i]) > kRunawayFactor * s.rate_max_radps[i]) rate_ff[i] = 0.0;
+  const Vec3 angular_accel_sp = rate_ff.cwiseProduct(rate_sp) + s.rate_p.cwiseProduct(rate_error) + rate_integral_ +
                                 s.rate_d.cwiseProduct(rate_error_rate);
   const Vec3 torque = inertia.cwiseProduct(angular_accel_sp) +
                       m.omega_body_radps.cross(inertia.cwiseProduct(m.omega_body_radps));

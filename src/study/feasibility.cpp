@@ -38,16 +38,20 @@ void Merge(const FeasibilityReport& part, FeasibilityReport* whole) {
   whole->peak_thrust_n = std::max(whole->peak_thrust_n, part.peak_thrust_n);
   whole->min_thrust_n = std::min(whole->min_thrust_n, part.min_thrust_n);
   whole->peak_yaw_rate_radps = std::max(whole->peak_yaw_rate_radps, part.peak_yaw_rate_radps);
+  whole->peak_yaw_acceleration_radps2 =
+      std::max(whole->peak_yaw_acceleration_radps2, part.peak_yaw_acceleration_radps2);
   if (!part.feasible && (whole->feasible || part.violation_time_s < whole->violation_time_s)) {
     const double peak_acceleration = whole->peak_acceleration_mps2, peak_tilt = whole->peak_tilt_rad,
                  peak_thrust = whole->peak_thrust_n, min_thrust = whole->min_thrust_n,
-                 peak_yaw_rate = whole->peak_yaw_rate_radps;
+                 peak_yaw_rate = whole->peak_yaw_rate_radps,
+                 peak_yaw_acceleration = whole->peak_yaw_acceleration_radps2;
     *whole = part;
     whole->peak_acceleration_mps2 = peak_acceleration;
     whole->peak_tilt_rad = peak_tilt;
     whole->peak_thrust_n = peak_thrust;
     whole->min_thrust_n = min_thrust;
     whole->peak_yaw_rate_radps = peak_yaw_rate;
+    whole->peak_yaw_acceleration_radps2 = peak_yaw_acceleration;
   }
 }
 
@@ -72,13 +76,16 @@ FeasibilityReport CheckReferenceFeasibility(const io::Scenario& scenario) {
 FeasibilityReport CheckScenarioFeasibility(const io::Scenario& scenario, bool allow_infeasible) {
   const FeasibilityReport report = CheckReferenceFeasibility(scenario);
   if (!report.feasible && !allow_infeasible) {
-    const char* what = report.violated_limit == "tilt_max_rad" ? "the tilt of the thrust vector it needs"
+    const std::string& limit = report.violated_limit;
+    const char* what = limit == "tilt_max_rad"                  ? "the tilt of the thrust vector it needs"
+                       : limit == "yaw_rate_max_radps"          ? "the yaw rate it needs [rad/s]"
+                       : limit == "yaw_acceleration_max_radps2" ? "the yaw acceleration it needs [rad/s^2]"
                                                                 : "the main-rotor thrust it needs";
     throw io::ConfigError(io::LocateSettings(scenario, fmt::format(
-        "trajectory: infeasible at t = {:.2f} s: {} ({:.4g}) breaks {}{} = {:.4g} (--allow-infeasible flies it "
+        "trajectory: infeasible at t = {:.2f} s: {} ({:.4g}) breaks {} = {:.4g} (--allow-infeasible flies it "
         "anyway)",
-        report.violation_time_s, what, report.violation_value, scenario.controller.ReferenceLimitsKeyPrefix(),
-        report.violated_limit, report.limit_value)));
+        report.violation_time_s, what, report.violation_value, scenario.controller.ReferenceLimitKey(limit),
+        report.limit_value)));
   }
   return report;
 }
@@ -89,7 +96,8 @@ nlohmann::json FeasibilityToJson(const FeasibilityReport& r) {
                       {"peak_tilt_rad", r.peak_tilt_rad},
                       {"peak_thrust_n", r.peak_thrust_n},
                       {"min_thrust_n", r.min_thrust_n},
-                      {"peak_yaw_rate_radps", r.peak_yaw_rate_radps}};
+                      {"peak_yaw_rate_radps", r.peak_yaw_rate_radps},
+                     {"peak_yaw_acceleration_radps2", r.peak_yaw_acceleration_radps2}};
   if (!r.feasible) {
     j["flown_infeasible"] = true;
     j["violation"] = {{"time_s", r.violation_time_s},

@@ -17,6 +17,7 @@ std::optional<std::string> ValidateYawSettings(const YawSettings& s) {
   if (!s.point_ned_m.allFinite()) return "point_ned_m must be finite";
   if (!(s.min_speed_mps > 0.0)) return "min_speed_mps must be positive";
   if (!(s.min_distance_m > 0.0)) return "min_distance_m must be positive";
+  if (!(s.max_rate_radps > 0.0) || !std::isfinite(s.max_rate_radps)) return "max_rate_radps must be positive";
   if (!(s.unwrap_step_s > 0.0) || !(s.unwrap_horizon_s >= s.unwrap_step_s))
     return "unwrap_horizon_s must be at least unwrap_step_s > 0";
   if (s.unwrap_horizon_s / s.unwrap_step_s > 5e7) return "unwrap_horizon_s / unwrap_step_s exceeds 5e7 grid points";
@@ -44,10 +45,14 @@ YawedTrajectory::YawedTrajectory(std::unique_ptr<Trajectory> position_source, co
   // and the ones before the first defined heading take it (or yaw_rad if none is ever defined).
   std::optional<double> previous;
   std::size_t first_defined = points;
+  std::vector<double> rates(points, 0.0);
+  std::vector<bool> defined(points, false);
   for (std::size_t i = 0; i < points; ++i) {
     double heading = 0.0, rate = 0.0;
     const ReferenceSample sample = source_->Sample(static_cast<double>(i) * settings_.unwrap_step_s);
     if (RawHeading(sample, &heading, &rate)) {
+      rates[i] = rate;
+      defined[i] = true;
       if (!previous) {
         first_defined = i;
         previous = heading;
@@ -59,6 +64,68 @@ YawedTrajectory::YawedTrajectory(std::unique_ptr<Trajectory> position_source, co
   }
   for (std::size_t i = 0; i < std::min(first_defined, points); ++i)
     unwrapped_[i] = first_defined < points ? unwrapped_[first_defined] : settings_.yaw_rad;
+  BlendFastTurns(rates, defined);
+}
+
+double YawedTrajectory::Blend::Yaw(double time_s, double* rate) const noexcept {
+  const double span = end_s - start_s, s = std::clamp((time_s - start_s) / span, 0.0, 1.0);
+  const double s2 = s * s, s3 = s2 * s;
+  *rate = ((6.0 * s2 - 6.0 * s) * start_yaw + (3.0 * s2 - 4.0 * s + 1.0) * span * start_rate +
+           (6.0 * s - 6.0 * s2) * end_yaw + (3.0 * s2 - 2.0 * s) * span * end_rate) / span;
+  return (2.0 * s3 - 3.0 * s2 + 1.0) * start_yaw + (s3 - 2.0 * s2 + s) * span * start_rate +
+         (3.0 * s2 - 2.0 * s3) * end_yaw + (s3 - s2) * span * end_rate;
+}
+
+// Every run of grid points where the heading turns faster than max_rate_radps, or is held between two defined
+// headings (the horizontal speed passes through zero: a reversal, or a corner's overshoot), is replaced by a cubic
+// Hermite between the defined, slow enough headings either side, turning the short way (the net turn wrapped to
+// [-pi, pi]); the run is widened 50 ms a side until the blend's peak rate is within the limit (at most 10 s a
+// side: beyond that the feasibility check sees the rate). The table after a blend moves by the 2 pi multiple the
+// short way took off, so the heading stays continuous.
+void YawedTrajectory::BlendFastTurns(const std::vector<double>& rates, const std::vector<bool>& defined) {
+  const double step = settings_.unwrap_step_s, limit = settings_.max_rate_radps;
+  const std::size_t n = unwrapped_.size();
+  const auto slow = [&](std::size_t i) { return defined[i] && std::abs(rates[i]) <= limit; };
+  const auto widen = static_cast<std::size_t>(std::ceil(0.05 / step)), widest = static_cast<std::size_t>(10.0 / step);
+  std::size_t i = 0;
+  while (i < n && !defined[i]) ++i;  // before any motion: held at the first heading, not a turn
+  for (; i < n; ++i) {
+    if (slow(i)) continue;
+    std::size_t end = i;
+    while (end < n && !slow(end)) ++end;
+    if (end == n) break;  // held to the end of the table (the route has stopped): nothing to blend to
+    std::size_t a = i - 1, b = end;  // slow neighbours (i > 0: the first defined point is slow or starts a run)
+    Blend blend{};
+    for (std::size_t grown = 0;; grown += widen) {
+      while (a > 0 && !slow(a)) --a;
+      while (b + 1 < n && !slow(b)) ++b;
+      blend = {static_cast<double>(a) * step, static_cast<double>(b) * step, unwrapped_[a], rates[a], 0.0, rates[b]};
+      blend.end_yaw = unwrapped_[a] + std::remainder(unwrapped_[b] - unwrapped_[a], 2.0 * kPi);
+      double peak = 0.0, rate = 0.0;
+      for (std::size_t k = a; k <= b; ++k) {
+        blend.Yaw(static_cast<double>(k) * step, &rate);
+        peak = std::max(peak, std::abs(rate));
+      }
+      if (peak <= limit || grown >= widest || (a < widen && b + widen >= n)) break;
+      a = a >= widen ? a - widen : 0;
+      b = std::min(b + widen, n - 1);
+    }
+    if (!blends_.empty() && blend.start_s <= blends_.back().end_s) {  // grown into the previous blend: join them
+      const Blend& previous = blends_.back();
+      a = static_cast<std::size_t>(std::llround(previous.start_s / step));
+      blend.start_s = previous.start_s;
+      blend.start_yaw = previous.start_yaw;
+      blend.start_rate = previous.start_rate;
+      blend.end_yaw = previous.start_yaw + std::remainder(unwrapped_[b] - previous.start_yaw, 2.0 * kPi);
+      blends_.pop_back();
+    }
+    const double shift = blend.end_yaw - unwrapped_[b];
+    double rate = 0.0;
+    for (std::size_t k = a; k < b; ++k) unwrapped_[k] = blend.Yaw(static_cast<double>(k) * step, &rate);
+    for (std::size_t k = b; k < n; ++k) unwrapped_[k] += shift;
+    blends_.push_back(blend);
+    i = b;
+  }
 }
 
 bool YawedTrajectory::RawHeading(const ReferenceSample& r, double* heading, double* rate) const noexcept {
@@ -114,6 +181,12 @@ ReferenceSample YawedTrajectory::Sample(double time_s) const noexcept {
     case YawMode::kTowardsPoint: {
       const double grid = std::clamp(std::round(time_s / settings_.unwrap_step_s), 0.0,
                                      static_cast<double>(unwrapped_.size() - 1));
+      const auto blend = std::upper_bound(blends_.begin(), blends_.end(), time_s,
+                                          [](double t, const Blend& b) { return t < b.end_s; });
+      if (blend != blends_.end() && time_s >= blend->start_s) {
+        r.yaw_rad = blend->Yaw(time_s, &r.yaw_rate_radps);
+        return r;
+      }
       const double near = unwrapped_[static_cast<std::size_t>(grid)];
       double heading = 0.0, rate = 0.0;
       if (!RawHeading(r, &heading, &rate)) {

@@ -137,17 +137,32 @@ struct SamplePeriodKeyOf {
   std::string operator()(const CascadedPidSettings&) const { return "sample_time_s"; }
 };
 // The limits each kind commands the thrust vector within, and where they are keys.
+// The yaw acceleration limit is the tail rotor's (ReferenceYawAccelerationLimit of the kind's thrust_tail_max_n). The
+// yaw rate limit: the PID clamps its yaw-rate setpoint to rate_max_radps[2], so a faster reference is not followed;
+// the backstepping law has no rate limit of its own and gets the same 2 rad/s (the tail rotor's authority is the
+// acceleration's; between PX4's MPC_YAWRAUTO_MAX 0.79 and MC_YAWRATE_MAX 3.49 rad/s).
+constexpr double kMpcBacksteppingYawRateMaxRadps = 2.0;
 struct ReferenceLimitsOf {
   FeasibilityLimits operator()(const MpcBacksteppingSettings& s) const {
-    return {s.outer.thrust_min_n, s.outer.thrust_max_n, s.outer.tilt_max_rad};
+    return {s.outer.thrust_min_n, s.outer.thrust_max_n, s.outer.tilt_max_rad, kMpcBacksteppingYawRateMaxRadps,
+            s.inner.thrust_tail_max_n};
   }
   FeasibilityLimits operator()(const CascadedPidSettings& s) const {
-    return {s.thrust_min_n, s.thrust_max_n, s.tilt_max_rad};
+    return {s.thrust_min_n, s.thrust_max_n, s.tilt_max_rad, s.rate_max_radps.z(), s.thrust_tail_max_n};
   }
 };
-struct ReferenceLimitsKeyPrefixOf {
-  std::string operator()(const MpcBacksteppingSettings&) const { return "controller.outer."; }
-  std::string operator()(const CascadedPidSettings&) const { return "controller."; }
+struct ReferenceLimitKeyOf {
+  const std::string& limit;
+  std::string operator()(const MpcBacksteppingSettings&) const {
+    if (limit == "yaw_rate_max_radps") return "the mpc_backstepping kind's yaw-rate limit";
+    if (limit == "yaw_acceleration_max_radps2") return "half the tail rotor's authority, from controller.inner.thrust_tail_max_n,";
+    return "controller.outer." + limit;
+  }
+  std::string operator()(const CascadedPidSettings&) const {
+    if (limit == "yaw_rate_max_radps") return "controller.rate_max_radps[2]";
+    if (limit == "yaw_acceleration_max_radps2") return "half the tail rotor's authority, from controller.thrust_tail_max_n,";
+    return "controller." + limit;
+  }
 };
 
 }  // namespace
@@ -168,8 +183,8 @@ std::string ControllerConfig::SamplePeriodKey() const { return std::visit(Sample
 
 FeasibilityLimits ControllerConfig::ReferenceLimits() const { return std::visit(ReferenceLimitsOf{}, settings); }
 
-std::string ControllerConfig::ReferenceLimitsKeyPrefix() const {
-  return std::visit(ReferenceLimitsKeyPrefixOf{}, settings);
+std::string ControllerConfig::ReferenceLimitKey(const std::string& limit) const {
+  return std::visit(ReferenceLimitKeyOf{limit}, settings);
 }
 
 }  // namespace helitrack::io

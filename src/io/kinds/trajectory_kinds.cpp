@@ -196,6 +196,8 @@ void ReadYawSettings(ConfigReader r, double duration_s, YawSettings* y) {
               {"schedule", YawMode::kSchedule}});
   if (y->mode == YawMode::kFixed || y->mode == YawMode::kAlongVelocity || y->mode == YawMode::kTowardsPoint)
     r.Read("yaw_rad", &y->yaw_rad);
+  if (y->mode == YawMode::kAlongVelocity || y->mode == YawMode::kTowardsPoint)
+    r.Read("max_rate_radps", &y->max_rate_radps);
   if (y->mode == YawMode::kAlongVelocity) r.Read("min_speed_mps", &y->min_speed_mps);
   if (y->mode == YawMode::kTowardsPoint) {
     r.Read("point_ned_m", &y->point_ned_m);

@@ -32,6 +32,11 @@ struct YawSettings {
   double min_distance_m = 0.2;                ///< kTowardsPoint: closer than this horizontally it is held [m]
   double unwrap_horizon_s = 3600.0;           ///< the table spans [0, horizon]; beyond it the last turn is kept
   double unwrap_step_s = 0.005;               ///< table grid; the heading must turn less than pi per step
+  /// kAlongVelocity, kTowardsPoint: where the heading would turn faster than this (or is held: the speed or the
+  /// distance vanishes mid-flight, as at a minimum-snap corner that reverses or overshoots), it is replaced by a
+  /// cubic blend that turns the short way at most this fast [rad/s]. 1.5: below the controllers' 2 rad/s yaw-rate
+  /// limit (docs/trajectories.md), above the 1.25 rad/s the lemniscate of config/suite asks.
+  double max_rate_radps = 1.5;
 };
 
 /// Returns a one-line message naming the first invalid setting, or nothing.
@@ -48,9 +53,17 @@ class YawedTrajectory final : public Trajectory {
   // Raw heading (in (-pi, pi]) and its rate for a sample; false where the heading is undefined.
   bool RawHeading(const ReferenceSample& sample, double* heading, double* rate) const noexcept;
 
+  // A cubic Hermite from (start_yaw, start_rate) at start_s to (end_yaw, end_rate) at end_s.
+  struct Blend {
+    double start_s, end_s, start_yaw, start_rate, end_yaw, end_rate;
+    double Yaw(double time_s, double* rate) const noexcept;
+  };
+  void BlendFastTurns(const std::vector<double>& rates, const std::vector<bool>& defined);
+
   std::unique_ptr<Trajectory> source_;
   YawSettings settings_;
   std::vector<double> unwrapped_;  // the heading on the grid, unwrapped (kAlongVelocity, kTowardsPoint)
+  std::vector<Blend> blends_;      // sorted, disjoint: where the heading turns the short way instead
 };
 
 /// The quintic blend s(u) = 10u^3 - 15u^4 + 6u^5 from 0 to 1 over [0, 1] (zero slope and curvature at both ends).

@@ -29,11 +29,12 @@ struct ControllerConfig : KindSelection<ControllerSettings, &ControllerKinds> {
   double SamplePeriod() const;
   /// The key of that period in the controller section ("inner.sample_time_s").
   std::string SamplePeriodKey() const;
-  /// The thrust and tilt limits the kind commands within, against which a reference is checked before flight
+  /// The thrust, tilt and yaw limits the kind commands within, against which a reference is checked before flight
   /// (trajectories/feasibility.hpp).
   FeasibilityLimits ReferenceLimits() const;
-  /// The section those limits are keys of, as messages name them ("controller.outer.").
-  std::string ReferenceLimitsKeyPrefix() const;
+  /// Where one of those limits (FeasibilityReport::violated_limit) comes from, as a message names it
+  /// ("controller.outer.tilt_max_rad", "controller.rate_max_radps[2]").
+  std::string ReferenceLimitKey(const std::string& limit) const;
 };
 
 }  // namespace helitrack::io
