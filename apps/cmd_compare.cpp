@@ -45,9 +45,10 @@ int RunCompare(const CompareCliOptions& o) {
   for (const study::CompareEntry& e : report.entries) {
     const nlohmann::json& m = e.outcome.summary["metrics"];
     const RunMetrics& r = e.outcome.record.metrics;
-    fmt::print("{:<32} rms last 10 s {:.4f} m, max after gust {}, recovery {}; a/b on limit {:.1f}/{:.1f} %, "
+    fmt::print("{:<32} rms last 10 s {:.4f} m, max after gust {} ({} x the bound), recovery {}; a/b on limit {:.1f}/{:.1f} %, "
                "a/b travel {:.3f}/{:.3f} rad/s, T_M rms from trim {:.2f} N; reference {}{}\n",
                e.name, r.rms_pos_error_last10s_m, study::FormatCell(m["max_pos_error_after_gust_m"], "{:.4f} m"),
+               study::FormatCell(m["gust_peak_ratio"], "{:.2f}"),
                study::FormatCell(m["recovery_time_s"], "{:.2f} s"), 100.0 * r.tilt_lon.on_limit_fraction,
                100.0 * r.tilt_lat.on_limit_fraction, r.tilt_lon.travel_per_s, r.tilt_lat.travel_per_s,
                r.thrust_main.rms_from_trim, e.feasibility.feasible ? "feasible" : "INFEASIBLE (flown)",

@@ -52,6 +52,10 @@ void PrintReport(const RobustnessCliOptions& o, const study::RobustnessPlan& pla
       fmt::print(", peak after gust median {:.4f} m max {:.4f} m", peak["median"].get<double>(),
                  peak["max"].get<double>());
     }
+    const nlohmann::json& ratio = c.gust_peak_ratio;
+    if (!ratio.is_null()) {
+      fmt::print(", peak / bound median {:.2f} p90 {:.2f}", ratio["median"].get<double>(), ratio["p90"].get<double>());
+    }
     fmt::print("\n");
   }
   const std::string out = run.out_dir.string();

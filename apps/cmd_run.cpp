@@ -36,6 +36,7 @@ struct StreamedFlight {
 // long the flight (SimulateOptions::keep_samples = false, MetricsAccumulator).
 StreamedFlight FlyStreaming(const io::Scenario& scenario, io::TimeseriesCsvWriter* timeseries, SensorLog* log) {
   MetricsAccumulator metrics(scenario.vehicle, scenario.simulation);
+  metrics.SetControllerLimits(scenario.controller.ReferenceLimits());
   SimulateOptions options;
   options.keep_samples = false;
   options.on_sample = [&](const SimulationSample& sample) {
@@ -91,6 +92,10 @@ int RunScenario(const RunCliOptions& o) {
                metrics.rms_pos_error_last10s_m, metrics.max_pos_error_m);
     fmt::print("  max error after gust onset  {}, recovery to 0.1 m in {}\n",
                Optional(metrics.max_pos_error_after_gust_m, "m"), Optional(metrics.recovery_time_s, "s"));
+    if (metrics.gust_peak_bound_m) {
+      fmt::print("  gust peak bound             {} (peak / bound {})\n", Optional(metrics.gust_peak_bound_m, "m"),
+                 metrics.gust_peak_ratio ? fmt::format("{:.2f}", *metrics.gust_peak_ratio) : std::string("n/a"));
+    }
     fmt::print("  inputs: T_M [{:.2f}, {:.2f}] N, T_T [{:.2f}, {:.2f}] N, |a| <= {:.4f}, |b| <= {:.4f} rad; "
                "saturated {:.1f} %\n",
                metrics.T_M_min_N, metrics.T_M_max_N, metrics.T_T_min_N, metrics.T_T_max_N, metrics.max_abs_a_rad,

@@ -277,7 +277,7 @@ RunResult Fly(const ScenarioHandle& handle, TrackingController* custom, const py
   }
   if (sink_error) throw std::move(*sink_error);
   if (custom != nullptr) RethrowControllerError(*custom);
-  run.metrics = ComputeMetrics(sc.vehicle, sc.simulation, run.result);
+  run.metrics = ComputeMetrics(sc.vehicle, sc.simulation, run.result, sc.controller.ReferenceLimits());
   run.summary = io::MakeSummary(sc.resolved, run.metrics, run.result);
   if (custom != nullptr) {
     // The scenario's controller section did not fly: say which controller did.

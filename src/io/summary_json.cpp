@@ -20,6 +20,8 @@ nlohmann::json MetricsToJson(const RunMetrics& m) {
   j["rms_pos_error_last10s_m"] = m.rms_pos_error_last10s_m;
   j["max_pos_error_after_gust_m"] = OptionalNumber(m.max_pos_error_after_gust_m);
   j["recovery_time_s"] = OptionalNumber(m.recovery_time_s);
+  j["gust_peak_bound_m"] = OptionalNumber(m.gust_peak_bound_m);
+  j["gust_peak_ratio"] = OptionalNumber(m.gust_peak_ratio);
   j["max_abs_a_rad"] = m.max_abs_a_rad;
   j["max_abs_b_rad"] = m.max_abs_b_rad;
   j["T_M_min_N"] = m.T_M_min_N;
@@ -127,6 +129,8 @@ RunMetrics MetricsFromJson(const nlohmann::json& j) {
   m.rms_pos_error_last10s_m = NumberAt(j, "rms_pos_error_last10s_m", "");
   m.max_pos_error_after_gust_m = OptionalNumberAt(j, "max_pos_error_after_gust_m");
   m.recovery_time_s = OptionalNumberAt(j, "recovery_time_s");
+  m.gust_peak_bound_m = OptionalNumberAt(j, "gust_peak_bound_m");
+  m.gust_peak_ratio = OptionalNumberAt(j, "gust_peak_ratio");
   m.max_abs_a_rad = NumberAt(j, "max_abs_a_rad", "");
   m.max_abs_b_rad = NumberAt(j, "max_abs_b_rad", "");
   m.T_M_min_N = NumberAt(j, "T_M_min_N", "");

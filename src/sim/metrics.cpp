@@ -7,6 +7,7 @@
 
 #include "helitrack/math/rotation.hpp"
 #include "helitrack/math/statistics.hpp"
+#include "helitrack/model/rotor_forces.hpp"
 #include "helitrack/model/trim.hpp"
 
 namespace helitrack {
@@ -16,8 +17,27 @@ constexpr double kLastWindowS = 10.0;  ///< rms_pos_error_last10s_m: the final 1
 constexpr double kTimeSlackS = 1e-9;
 constexpr double kLimitSlack = 1e-9;
 
+constexpr double kJerkWindowS = 5.0;  ///< the reference's acceleration change is bounded over this after the onset
+
 HoverTrim TrimOf(const HelicopterParameters& params, const SimulationSettings& settings) {
   return SolveHoverTrim(params, settings.plant.force_model);
+}
+
+// The rotor inputs the physics flies at a sample: the realised actuator states where the plant has them, else the
+// command held since the previous sample (zero-order hold).
+RotorInputs RealisedAtSample(const PlantOptions& plant, const PlantState& state, const RotorInputs& held) {
+  RotorInputs r = held;
+  if (plant.servo_dynamics) {
+    r.thrust_main_n = state.servo_position[0];
+    r.thrust_tail_n = state.servo_position[1];
+    r.tilt_lon_rad = state.servo_position[2];
+    r.tilt_lat_rad = state.servo_position[3];
+  }
+  if (plant.rotor_flapping) {
+    r.tilt_lon_rad = state.flap_rad.x();
+    r.tilt_lat_rad = state.flap_rad.y();
+  }
+  return r;
 }
 }  // namespace
 
@@ -51,6 +71,8 @@ MetricsAccumulator::MetricsAccumulator(const HelicopterParameters& params, const
       cost_lon_(trim.inputs.tilt_lon_rad, -params.tilt_max_rad, params.tilt_max_rad),
       cost_lat_(trim.inputs.tilt_lat_rad, -params.tilt_max_rad, params.tilt_max_rad),
       sensing_active_(settings.sensing.Active()) {
+  plant_ = settings.plant;
+  command_delay_s_ = settings.actuators.delay_s + std::max(0.0, settings.actuators.channel_delay_s.minCoeff());
   m_.T_M_min_N = m_.T_T_min_N = std::numeric_limits<double>::infinity();
   m_.T_M_max_N = m_.T_T_max_N = -std::numeric_limits<double>::infinity();
 }
@@ -74,7 +96,36 @@ void MetricsAccumulator::Add(const SimulationSample& s) {
   if (gust_.enabled && s.time_s >= gust_.onset_s) {
     max_after_gust_ = std::max(max_after_gust_, e);
     if (e >= kRecoveryThresholdM) last_time_above_ = s.time_s;
+    if (gust_.entry == WindEntry::kKinematic) {
+      if (!gust_onset_) {
+        // The state the bound starts from (control/gust_peak_bound.hpp): relative to the reference, the thrust
+        // direction of eq (10) (body -z), the realised inputs and their torque, eqs (11)-(12).
+        GustOnsetState o;
+        o.gust_ned_mps = gust_.velocity_ned_mps;
+        o.position_error_ned_m = s.state.position_ned_m - s.reference.position_ned_m;
+        o.velocity_error_ned_mps = s.state.velocity_ned_mps - s.reference.velocity_ned_mps;
+        o.reference_acceleration_ned_mps2 = s.reference.acceleration_ned_mps2;
+        o.reference_jerk_bound_mps3 = s.reference.jerk_ned_mps3.norm();
+        const RotorInputs realised =
+            RealisedAtSample(plant_, s.state, has_previous_command_ ? previous_command_ : u);
+        o.thrust_direction_ned = -RotationBodyToNed(s.state.euler_rad).col(2);
+        o.thrust_n = realised.thrust_main_n;
+        o.body_rate_xy_radps = s.state.omega_body_radps.head<2>().norm();
+        o.torque_xy_nm = BodyTorque(params_, realised).head<2>().norm();
+        o.rotor_tilt_rad = Vec2(realised.tilt_lon_rad, realised.tilt_lat_rad);
+        gust_onset_ = o;
+        gust_onset_time_s_ = s.time_s;
+      } else if (s.time_s - gust_onset_time_s_ <= kJerkWindowS) {
+        // The reference's acceleration change since the onset, per second: J of the bound.
+        const double change =
+            (s.reference.acceleration_ned_mps2 - gust_onset_->reference_acceleration_ned_mps2).norm();
+        gust_onset_->reference_jerk_bound_mps3 =
+            std::max(gust_onset_->reference_jerk_bound_mps3, change / (s.time_s - gust_onset_time_s_));
+      }
+    }
   }
+  previous_command_ = u;
+  has_previous_command_ = true;
   m.max_abs_a_rad = std::max(m.max_abs_a_rad, std::abs(u.tilt_lon_rad));
   m.max_abs_b_rad = std::max(m.max_abs_b_rad, std::abs(u.tilt_lat_rad));
   m.T_M_min_N = std::min(m.T_M_min_N, u.thrust_main_n);
@@ -144,6 +195,11 @@ RunMetrics MetricsAccumulator::Finish(const SimulationResult& result) const {
       m.recovery_time_s = *last_time_above_ + period - gust_.onset_s;
     }  // else: never recovered within the run, left empty
   }
+  if (gust && gust_onset_) {
+    const GustBoundChain chain = GustBoundChainFor(params_, plant_, command_delay_s_, controller_limits_);
+    m.gust_peak_bound_m = ComputeGustPeakBound(chain, *gust_onset_).peak_m;
+    if (*m.gust_peak_bound_m > 0.0) m.gust_peak_ratio = max_after_gust_ / *m.gust_peak_bound_m;
+  }
   m.saturated_fraction = static_cast<double>(n_saturated_) / n;
   const double duration = t_end - first_time_s_;
   m.thrust_main = cost_main_.Finish(duration);
@@ -191,8 +247,9 @@ RunMetrics MetricsAccumulator::Finish(const SimulationResult& result) const {
 #endif
 
 RunMetrics ComputeMetrics(const HelicopterParameters& params, const SimulationSettings& settings,
-                          const SimulationResult& result) {
+                          const SimulationResult& result, const std::optional<FeasibilityLimits>& controller_limits) {
   MetricsAccumulator accumulator(params, settings);
+  accumulator.SetControllerLimits(controller_limits);
   for (const SimulationSample& s : result.samples) accumulator.Add(s);
   return accumulator.Finish(result);
 }

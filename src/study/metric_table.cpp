@@ -20,6 +20,7 @@ const std::vector<MetricColumn>& MetricColumns() {
       {"a on limit [%]", "/metrics/input_cost/a/on_limit_fraction", 100.0, "{:.1f}"},
       {"b on limit [%]", "/metrics/input_cost/b/on_limit_fraction", 100.0, "{:.1f}"},
       {"T_T on limit [%]", "/metrics/input_cost/T_T/on_limit_fraction", 100.0, "{:.1f}"},
+      {"gust peak / bound", "/metrics/gust_peak_ratio", 1.0, "{:.2f}"},
   };
   return columns;
 }

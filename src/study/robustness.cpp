@@ -284,7 +284,7 @@ RobustnessReport Summarise(const RobustnessPlan& plan, const std::vector<FlightR
     }
   }
   csv += ",rms_pos_error_last10s_m,max_pos_error_after_gust_m,max_pos_error_m,saturated_fraction,"
-         "inputs_within_limits,failed,recovery_time_s\n";
+         "inputs_within_limits,failed,recovery_time_s,gust_peak_bound_m,gust_peak_ratio\n";
   nlohmann::json& summary = report.summary;
   summary = {{"scenario", plan.scenario_name}, {"scenario_file", o.scenario_file}, {"seed", o.seed},
              {"samples", o.samples},           {"overrides", o.overrides},       {"scales", nlohmann::json::array()},
@@ -297,7 +297,7 @@ RobustnessReport Summarise(const RobustnessPlan& plan, const std::vector<FlightR
     ControllerSummary cs;
     cs.name = plan.controllers[c].name;
     cs.file = plan.controllers[c].file;
-    std::vector<double> rms, peak, recovery;
+    std::vector<double> rms, peak, recovery, ratio;
     for (std::size_t k = 0; k < n_samples; ++k) {
       const RunMetrics& m = records.at(c * n_samples + k).metrics;
       csv += cs.name + "," + std::to_string(k);
@@ -307,10 +307,14 @@ RobustnessReport Summarise(const RobustnessPlan& plan, const std::vector<FlightR
       const std::string recovery_cell = !m.max_pos_error_after_gust_m ? ""
                                         : m.recovery_time_s           ? io::FormatExactNumber(*m.recovery_time_s)
                                                                       : "inf";
-      csv += fmt::format(",{},{},{},{},{},{},{}\n", io::FormatExactNumber(m.rms_pos_error_last10s_m),
-                         m.max_pos_error_after_gust_m ? io::FormatExactNumber(*m.max_pos_error_after_gust_m) : "",
-                         io::FormatExactNumber(m.max_pos_error_m), io::FormatExactNumber(m.saturated_fraction),
-                         m.inputs_within_limits ? 1 : 0, m.failed ? 1 : 0, recovery_cell);
+      const auto optional_cell = [](const std::optional<double>& v) {
+        return v ? io::FormatExactNumber(*v) : std::string();
+      };
+      csv += fmt::format(",{},{},{},{},{},{},{},{},{}\n", io::FormatExactNumber(m.rms_pos_error_last10s_m),
+                         optional_cell(m.max_pos_error_after_gust_m), io::FormatExactNumber(m.max_pos_error_m),
+                         io::FormatExactNumber(m.saturated_fraction), m.inputs_within_limits ? 1 : 0,
+                         m.failed ? 1 : 0, recovery_cell, optional_cell(m.gust_peak_bound_m),
+                         optional_cell(m.gust_peak_ratio));
       cs.failed += m.failed ? 1 : 0;
       cs.inputs_outside_limits += m.inputs_within_limits ? 0 : 1;
       if (m.failed) continue;  // the distributions are of the flights that completed
@@ -318,10 +322,12 @@ RobustnessReport Summarise(const RobustnessPlan& plan, const std::vector<FlightR
       if (m.max_pos_error_after_gust_m) peak.push_back(*m.max_pos_error_after_gust_m);
       if (m.max_pos_error_after_gust_m && !m.recovery_time_s) ++cs.not_recovered;
       if (m.recovery_time_s) recovery.push_back(*m.recovery_time_s);
+      if (m.gust_peak_ratio) ratio.push_back(*m.gust_peak_ratio);
     }
     cs.rms_pos_error_last10s_m = Distribution(rms);
     cs.max_pos_error_after_gust_m = Distribution(peak);
     cs.recovery_time_s = Distribution(recovery);
+    cs.gust_peak_ratio = Distribution(ratio);
     summary["controllers"].push_back({{"name", cs.name},
                                       {"file", cs.file},
                                       {"failed", cs.failed},
@@ -329,7 +335,8 @@ RobustnessReport Summarise(const RobustnessPlan& plan, const std::vector<FlightR
                                       {"rms_pos_error_last10s_m", cs.rms_pos_error_last10s_m},
                                       {"max_pos_error_after_gust_m", cs.max_pos_error_after_gust_m},
                                       {"recovery_time_s", cs.recovery_time_s},
-                                      {"not_recovered", cs.not_recovered}});
+                                      {"not_recovered", cs.not_recovered},
+                                      {"gust_peak_ratio", cs.gust_peak_ratio}});
     report.any_failed = report.any_failed || cs.failed > 0;
     report.controllers.push_back(std::move(cs));
   }

@@ -22,6 +22,7 @@ FlightOutcome FlyFlight(const Flight& flight, std::size_t index, bool keep_resul
   // The metrics accumulate as the flight goes; the samples are kept only when asked, so a study's memory does not
   // grow with its flights' length.
   MetricsAccumulator metrics(sc.vehicle, sc.simulation);
+  metrics.SetControllerLimits(sc.controller.ReferenceLimits());
   SimulateOptions sinks;
   sinks.keep_samples = keep_result;
   sinks.on_sample = [&metrics](const SimulationSample& sample) { metrics.Add(sample); };

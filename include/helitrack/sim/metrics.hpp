@@ -4,6 +4,7 @@
 #include <optional>
 #include <utility>
 
+#include "helitrack/control/gust_peak_bound.hpp"
 #include "helitrack/model/parameters.hpp"
 #include "helitrack/model/trim.hpp"
 #include "helitrack/sim/simulation.hpp"
@@ -39,6 +40,13 @@ struct RunMetrics {
   double rms_pos_error_last10s_m = 0.0;                   ///< over the final 10 s of the run
   std::optional<double> max_pos_error_after_gust_m;       ///< from gust onset to the end; none without a gust
   std::optional<double> recovery_time_s;                  ///< from gust onset until the error stays below 0.1 m
+  /// Lower bound on max_pos_error_after_gust_m that no controller within the vehicle's and the controller's limits
+  /// can beat (control/gust_peak_bound.hpp, docs/gust-bound.md), from the state at the first sample after the
+  /// onset; none without a kinematic gust in the run.
+  std::optional<double> gust_peak_bound_m;
+  /// max_pos_error_after_gust_m / gust_peak_bound_m (>= 1: how far from the best any controller could do); none
+  /// without the bound or when it is 0.
+  std::optional<double> gust_peak_ratio;
   double max_abs_a_rad = 0.0;
   double max_abs_b_rad = 0.0;
   double T_M_min_N = 0.0;
@@ -62,8 +70,11 @@ struct RunMetrics {
 
 inline constexpr double kRecoveryThresholdM = 0.1;
 
+/// `controller_limits`: the thrust and tilt limits the controller commands within (io::ControllerConfig::
+/// ReferenceLimits), which tighten gust_peak_bound_m; none: the bound of any controller on the vehicle.
 RunMetrics ComputeMetrics(const HelicopterParameters& params, const SimulationSettings& settings,
-                          const SimulationResult& result);
+                          const SimulationResult& result,
+                          const std::optional<FeasibilityLimits>& controller_limits = std::nullopt);
 
 /// ComputeMetrics one sample at a time, for a run whose samples are streamed rather than kept
 /// (SimulateOptions::keep_samples = false): it holds only the samples of the last 10 s. ComputeMetrics is this
@@ -87,6 +98,8 @@ class MetricsAccumulator {
   MetricsAccumulator(const HelicopterParameters& params, const SimulationSettings& settings);
   /// With the hover trim of the simulated force model already solved (the input costs' reference).
   MetricsAccumulator(const HelicopterParameters& params, const SimulationSettings& settings, const HoverTrim& trim);
+  /// The controller's thrust and tilt limits for gust_peak_bound_m (default: none, the vehicle's alone).
+  void SetControllerLimits(const std::optional<FeasibilityLimits>& limits) { controller_limits_ = limits; }
   /// The next logged sample, in time order.
   void Add(const SimulationSample& sample);
   /// The metrics of the samples added; failure, controller step times and wall time come from `result`.
@@ -95,6 +108,13 @@ class MetricsAccumulator {
  private:
   HelicopterParameters params_;
   GustSettings gust_;
+  PlantOptions plant_;
+  double command_delay_s_ = 0.0;  ///< the actuator path's delay plus its smallest extra channel delay
+  std::optional<FeasibilityLimits> controller_limits_;
+  std::optional<GustOnsetState> gust_onset_;  ///< at the first sample at or after a kinematic gust's onset
+  double gust_onset_time_s_ = 0.0;
+  RotorInputs previous_command_;              ///< the command the plant flew up to this sample (paper plant)
+  bool has_previous_command_ = false;
   RunMetrics m_;
   long count_ = 0;
   double first_time_s_ = 0.0, second_time_s_ = 0.0, last_time_s_ = 0.0;

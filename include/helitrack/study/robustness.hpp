@@ -106,6 +106,7 @@ struct ControllerSummary {
   nlohmann::json max_pos_error_after_gust_m;  ///< the same
   nlohmann::json recovery_time_s;             ///< the same, over the flights that recovered within the run
   int not_recovered = 0;                      ///< flights with a gust whose error never stayed below 0.1 m
+  nlohmann::json gust_peak_ratio;             ///< Distribution of peak / gust_peak_bound_m, or null
 };
 
 /// The study's result: what robustness.csv and robustness.json hold.
