@@ -45,7 +45,8 @@ int RunCompare(const CompareCliOptions& o) {
   for (const study::CompareEntry& e : report.entries) {
     const nlohmann::json& m = e.outcome.summary["metrics"];
     const RunMetrics& r = e.outcome.record.metrics;
-    fmt::print("{:<32} rms last 10 s {:.4f} m, max after gust {} ({} x the bound), recovery {}; a/b on limit {:.1f}/{:.1f} %, "
+    fmt::print("{:<32} rms last 10 s {:.4f} m, max after gust {} ({} x the bound), recovery {}; "
+               "a/b on limit {:.1f}/{:.1f} %, "
                "a/b travel {:.3f}/{:.3f} rad/s, T_M rms from trim {:.2f} N; reference {}{}\n",
                e.name, r.rms_pos_error_last10s_m, study::FormatCell(m["max_pos_error_after_gust_m"], "{:.4f} m"),
                study::FormatCell(m["gust_peak_ratio"], "{:.2f}"),

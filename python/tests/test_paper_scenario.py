@@ -32,6 +32,9 @@ def test_metrics_equal_the_cli_to_the_last_digit(paper_runs):
     # The paper's figures of merit are there and not trivially zero.
     assert 0.0 < result.metrics["rms_pos_error_last10s_m"] < 0.5
     assert result.metrics["max_pos_error_after_gust_m"] is not None
+    # The peak against the lower bound no controller can beat (docs/gust-bound.md): at least 1.
+    assert result.metrics["gust_peak_ratio"] >= 1.0
+    assert result.metrics["gust_peak_bound_m"] > 0.0
 
 
 def test_resolved_scenario_and_summary_equal_the_cli(paper_runs):

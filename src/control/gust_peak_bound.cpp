@@ -169,7 +169,8 @@ GustBoundChain GustBoundChainFor(const HelicopterParameters& vehicle, const Plan
   constexpr int kGrid = 64;
   for (int i = 0; i <= kGrid; ++i) {
     const double thrust = vehicle.thrust_main_max_n * i / kGrid;
-    c.torque_per_rotor_tilt_nm_per_rad = std::max(c.torque_per_rotor_tilt_nm_per_rad, RotorTiltTorqueGain(vehicle, thrust));
+    c.torque_per_rotor_tilt_nm_per_rad =
+        std::max(c.torque_per_rotor_tilt_nm_per_rad, RotorTiltTorqueGain(vehicle, thrust));
   }
   // kappa: the tail rotor's roll/pitch torque column of eq (13) over a T_T swing of 2 T_T,max, and the thrust
   // moment B(T) = (-y_m T, x_m T) over the thrust range.

@@ -2,6 +2,7 @@
 #include <optional>
 #include <stdexcept>
 #include <string>
+#include <utility>
 
 #include "helitrack/io/results_io.hpp"
 
@@ -129,8 +130,11 @@ RunMetrics MetricsFromJson(const nlohmann::json& j) {
   m.rms_pos_error_last10s_m = NumberAt(j, "rms_pos_error_last10s_m", "");
   m.max_pos_error_after_gust_m = OptionalNumberAt(j, "max_pos_error_after_gust_m");
   m.recovery_time_s = OptionalNumberAt(j, "recovery_time_s");
-  m.gust_peak_bound_m = OptionalNumberAt(j, "gust_peak_bound_m");
-  m.gust_peak_ratio = OptionalNumberAt(j, "gust_peak_ratio");
+  // Added after the other metrics: a record written before them (a journal resumed across the change) has none.
+  for (const auto& [key, field] : {std::pair{"gust_peak_bound_m", &m.gust_peak_bound_m},
+                                   std::pair{"gust_peak_ratio", &m.gust_peak_ratio}}) {
+    if (j.is_object() && j.contains(key)) *field = OptionalNumberAt(j, key);
+  }
   m.max_abs_a_rad = NumberAt(j, "max_abs_a_rad", "");
   m.max_abs_b_rad = NumberAt(j, "max_abs_b_rad", "");
   m.T_M_min_N = NumberAt(j, "T_M_min_N", "");

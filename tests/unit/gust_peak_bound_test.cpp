@@ -12,6 +12,7 @@
 #include <fmt/core.h>
 
 #include "helitrack/control/gust_peak_bound.hpp"
+#include "helitrack/io/results_io.hpp"
 #include "helitrack/io/scenario_flight.hpp"
 #include "helitrack/io/scenario_io.hpp"
 #include "helitrack/sim/metrics.hpp"
@@ -154,8 +155,8 @@ double BangBangPeak(const GustBoundChain& c, const ChainCase& k, double gust_mps
 }
 
 TEST(GustPeakBound, NoBangBangHistoryOfTheDiscretisedChainBeatsIt) {
-  // Every history of 2^12 switching sequences on a grid of 0.02-0.03 s, for a chain with and without the flapping lag, a
-  // delay and a tilt limit; the bound along north must stay below the best of them (to the Euler integration's
+  // Every history of 2^12 switching sequences on a grid of 0.02-0.03 s, for a chain with and without the flapping
+  // lag, a delay and a tilt limit; the bound along north must stay below the best of them (to the Euler integration's
   // error, 2e-3 m at 5e-4 s) and, without a tilt limit (where the greedy history is a bang-bang one), be tight.
   const double gust = 1.0;
   const int switches = 12;
@@ -189,7 +190,8 @@ TEST(GustPeakBound, NoBangBangHistoryOfTheDiscretisedChainBeatsIt) {
     ASSERT_GT(feasible, 0) << k.delay_s << " " << k.flapping_time_constant_s << " " << k.thrust_tilt_max_rad;
     RecordProperty(fmt::format("case_{}_{}_{}", k.delay_s, k.flapping_time_constant_s, k.thrust_tilt_max_rad),
                    fmt::format("bound {:.4f} m, best bang-bang {:.4f} m", bound, best));
-    EXPECT_GE(best, bound - tolerance) << k.delay_s << " " << k.flapping_time_constant_s << " " << k.thrust_tilt_max_rad;
+    EXPECT_GE(best, bound - tolerance)
+        << k.delay_s << " " << k.flapping_time_constant_s << " " << k.thrust_tilt_max_rad;
     if (k.thrust_tilt_max_rad >= kPi) {
       EXPECT_LT(best, bound + tolerance + 0.01 * bound);
     }
@@ -227,7 +229,7 @@ Flown FlyGust(const std::string& controller_file, bool helix, const Vec3& gust) 
 
 TEST(GustPeakBound, NoShippedControllerFliesBelowIt) {
   // Every config/controllers/*.yaml on the hover and the helix through the paper's gust and three times it. Measured
-  // (release): peak / bound between 1.6 and 4.2 (docs/gust-bound.md has the 40 s flights' figures).
+  // (release): peak / bound between 1.40 and 3.09 (docs/gust-bound.md has the 40 s flights' figures).
   std::vector<std::string> controllers = {"mpc_backstepping_paper.yaml", "mpc_backstepping_tuned.yaml",
                                           "mpc_backstepping_robust.yaml", "mpc_backstepping_constrained.yaml",
                                           "cascaded_pid.yaml"};
@@ -250,6 +252,10 @@ TEST(GustPeakBound, NoShippedControllerFliesBelowIt) {
         EXPECT_DOUBLE_EQ(*m.gust_peak_ratio, *m.max_pos_error_after_gust_m / *m.gust_peak_bound_m);
         // Not a vacuous bound: within a factor 5 of what the controllers fly.
         EXPECT_LT(*m.gust_peak_ratio, 5.0) << f.label;
+        // summary.json carries both, and its reader reads them back.
+        const RunMetrics back = io::MetricsFromJson(io::MetricsToJson(m));
+        EXPECT_EQ(back.gust_peak_bound_m, m.gust_peak_bound_m);
+        EXPECT_EQ(back.gust_peak_ratio, m.gust_peak_ratio);
       }
     }
   }

@@ -54,6 +54,9 @@ TEST(TrackingCost, InputCostOfKnownInputs) {
   const nlohmann::json j = io::MetricsToJson(m);
   EXPECT_TRUE(j["max_pos_error_after_gust_m"].is_null());
   EXPECT_TRUE(j["recovery_time_s"].is_null());
+  EXPECT_FALSE(m.gust_peak_bound_m.has_value());
+  EXPECT_TRUE(j["gust_peak_bound_m"].is_null());
+  EXPECT_TRUE(j["gust_peak_ratio"].is_null());
   EXPECT_NEAR(j["input_cost"]["a"]["travel_rad_per_s"].get<double>(), m.tilt_lon.travel_per_s, 0.0);
   EXPECT_NEAR(j["input_cost"]["b"]["on_limit_fraction"].get<double>(), m.tilt_lat.on_limit_fraction, 0.0);
 }

@@ -33,7 +33,8 @@
 // vertical; the thrust within the controller's and the vehicle's range, moved at most R_T (t - d) from T0 by the
 // servo. Then, with v = -u, sup v.n over those cones is at most min over the two cones of cos(max(0, angle(v, axis)
 // - radius)), and sigma_u(t) = max(T_lo s, T_hi s) / m - g u_z + u.a_r0 + J t, with J a bound on the reference's
-// jerk.
+// jerk. With eq (9) (plant.fidelity full) the realised rotor tilt also leans the thrust from the body axis (both cones
+// widen by it) and the tail rotor's thrust is a side force (its change added to sigma_u).
 //
 // Numerics: sigma_u is nondecreasing, so right-endpoint sums over a fine grid keep V_u above and E_u below their
 // exact values: the computed figure stays a lower bound at every step size. Directions: a spherical Fibonacci set
@@ -61,7 +62,8 @@ struct GustBoundChain {
   double thrust_tilt_max_rad = kPi;
   double delay_s = 0.0;                  ///< transport delay before any command acts [s]
   double rotor_tilt_max_rad = 0.17;      ///< |a|, |b| [rad]
-  double rotor_tilt_rate_limit_radps = std::numeric_limits<double>::infinity();  ///< |da/dt|, |db/dt| of the servo (servo_dynamics) [rad/s]
+  /// |da/dt|, |db/dt| of the servo (servo_dynamics) [rad/s]
+  double rotor_tilt_rate_limit_radps = std::numeric_limits<double>::infinity();
   double flapping_time_constant_s = 0.0;  ///< tau_e of the realised tilt's lag; 0: none [s]
   bool flapping_rate_coupling = false;    ///< the flap also moves with -q, -p (Gavrilets)
   double torque_per_rotor_tilt_nm_per_rad = 99.3;  ///< K: largest gain of eq (13) (a, b) -> (tau_x, tau_y)
