@@ -36,15 +36,6 @@ constexpr double kPinDurationS = 20.0;
 
 const char* const kPinFile = "tests/pins/closed_loop.json";
 
-std::vector<std::string> YamlFilesIn(const std::string& relative_dir) {
-  std::vector<std::string> names;
-  for (const auto& entry : fs::directory_iterator(test::SourcePath(relative_dir))) {
-    if (entry.is_regular_file() && entry.path().extension() == ".yaml") names.push_back(entry.path().stem().string());
-  }
-  std::sort(names.begin(), names.end());
-  return names;
-}
-
 nlohmann::json Figures(const RunMetrics& m) {
   const auto optional = [](const std::optional<double>& v) { return v ? nlohmann::json(*v) : nlohmann::json(); };
   return {{"rms_pos_error_m", m.rms_pos_error_m},
@@ -91,8 +82,8 @@ void ExpectPinned(const std::string& run, const nlohmann::json& actual, const nl
 }
 
 TEST(ClosedLoopPins, EveryShippedScenarioAndControllerMatchesItsPin) {
-  const std::vector<std::string> scenarios = YamlFilesIn("config");
-  const std::vector<std::string> controllers = YamlFilesIn("config/controllers");
+  const std::vector<std::string> scenarios = test::YamlStemsIn("config");
+  const std::vector<std::string> controllers = test::YamlStemsIn("config/controllers");
   ASSERT_GE(scenarios.size(), 3u);
   ASSERT_GE(controllers.size(), 5u);
   const bool update = std::getenv("HELITRACK_UPDATE_PINS") != nullptr;

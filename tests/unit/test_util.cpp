@@ -1,6 +1,8 @@
 // Out-of-line test helpers (see test_util.hpp).
 #include "test_util.hpp"
 
+#include <algorithm>
+#include <filesystem>
 #include <Eigen/Cholesky>
 #include <Eigen/Eigenvalues>
 
@@ -9,6 +11,15 @@ namespace helitrack::test {
 const char* SourceDir() { return HELITRACK_SOURCE_DIR_PATH; }
 const char* CliPath() { return HELITRACK_CLI_PATH; }
 std::string SourcePath(const std::string& relative) { return std::string(SourceDir()) + "/" + relative; }
+
+std::vector<std::string> YamlStemsIn(const std::string& relative_dir) {
+  std::vector<std::string> names;
+  for (const auto& entry : std::filesystem::directory_iterator(SourcePath(relative_dir))) {
+    if (entry.is_regular_file() && entry.path().extension() == ".yaml") names.push_back(entry.path().stem().string());
+  }
+  std::sort(names.begin(), names.end());
+  return names;
+}
 
 Eigen::MatrixXd RandomMatrix(std::mt19937_64& rng, int rows, int cols, double lo, double hi) {
   std::uniform_real_distribution<double> u(lo, hi);

@@ -9,6 +9,7 @@
 #include <limits>
 #include <random>
 #include <string>
+#include <vector>
 
 #include <Eigen/Core>
 
@@ -96,6 +97,9 @@ class ScratchDir {
 const char* SourceDir();
 const char* CliPath();
 std::string SourcePath(const std::string& relative);
+/// The names without extension of the .yaml files directly in `relative_dir` of the source tree, sorted (every
+/// shipped controller: "config/controllers").
+std::vector<std::string> YamlStemsIn(const std::string& relative_dir);
 
 /// The program under test and the shipped files the tests fly, as paths (inline: each is built once, before any
 /// test file's own constants that use it).

@@ -121,14 +121,6 @@ const std::map<std::string, Bounds> kMeasured = {
     {"mpc_backstepping_robust", {0.18, 0.11, 0.01}},
 };
 
-std::vector<std::string> ControllerFiles() {
-  std::vector<std::string> names;
-  for (const auto& entry : std::filesystem::directory_iterator(test::SourcePath("config/controllers")))
-    if (entry.is_regular_file() && entry.path().extension() == ".yaml") names.push_back(entry.path().stem().string());
-  std::sort(names.begin(), names.end());
-  return names;
-}
-
 Bounds BoundsOf(const std::string& name) {
   const auto found = kMeasured.find(name);
   return found == kMeasured.end() ? kEveryController : found->second;
@@ -191,12 +183,13 @@ TEST_P(YawHandling, FliesAPirouetteAtOneRadianPerSecond) {
   }
 }
 
-INSTANTIATE_TEST_SUITE_P(EveryControllerFile, YawHandling, ::testing::ValuesIn(ControllerFiles()),
+INSTANTIATE_TEST_SUITE_P(EveryControllerFile, YawHandling,
+                         ::testing::ValuesIn(test::YamlStemsIn("config/controllers")),
                          [](const auto& info) { return info.param; });
 
 // The folder is the list: the files the issue names are among those flown.
 TEST(YawHandlingFiles, EveryShippedControllerIsFlown) {
-  const std::vector<std::string> files = ControllerFiles();
+  const std::vector<std::string> files = test::YamlStemsIn("config/controllers");
   EXPECT_GE(files.size(), 5u);
   for (const auto& [name, bounds] : kMeasured)
     EXPECT_NE(std::find(files.begin(), files.end(), name), files.end()) << name << " has figures but no file";

@@ -79,14 +79,6 @@ HeadingFlight Fly(const io::Scenario& sc) {
   return f;
 }
 
-std::vector<std::string> ControllerFiles() {
-  std::vector<std::string> names;
-  for (const auto& entry : std::filesystem::directory_iterator(test::SourcePath("config/controllers")))
-    if (entry.is_regular_file() && entry.path().extension() == ".yaml") names.push_back(entry.path().stem().string());
-  std::sort(names.begin(), names.end());
-  return names;
-}
-
 // Bounds per file: the measured worst heading (the test prints it) rounded up. Tilt: the vehicle's own tilt may pass
 // the commanded limit by the overshoot stated (the attitude loop follows the thrust vector with an overshoot); the
 // saturated fraction includes the first second, the 165-degree turn; the error from 3 s on (2 s after the gust's
@@ -132,7 +124,8 @@ TEST_P(YawOnMovingReference, HoldsTheHelixWithAFixedYawAtEveryHeadingFrom165Degr
               GetParam().c_str(), worst_tilt, tilt_limit, worst_saturated, kSettledS, worst_error);
 }
 
-INSTANTIATE_TEST_SUITE_P(EveryControllerFile, YawOnMovingReference, ::testing::ValuesIn(ControllerFiles()),
+INSTANTIATE_TEST_SUITE_P(EveryControllerFile, YawOnMovingReference,
+                         ::testing::ValuesIn(test::YamlStemsIn("config/controllers")),
                          [](const auto& info) { return info.param; });
 
 // A pirouette (constant yaw rate) is refused just above the limit and accepted just below; a yaw schedule (quintic,
