@@ -107,7 +107,7 @@ void MetricsAccumulator::Add(const SimulationSample& s) {
         o.reference_acceleration_ned_mps2 = s.reference.acceleration_ned_mps2;
         o.reference_jerk_bound_mps3 = s.reference.jerk_ned_mps3.norm();
         const RotorInputs realised =
-            RealisedAtSample(plant_, s.state, has_previous_command_ ? previous_command_ : u);
+            RealisedAtSample(plant_, s.state, has_previous_inputs_ ? previous_inputs_ : u);
         o.thrust_direction_ned = -RotationBodyToNed(s.state.euler_rad).col(2);
         o.thrust_n = realised.thrust_main_n;
         o.body_rate_xy_radps = s.state.omega_body_radps.head<2>().norm();
@@ -124,8 +124,6 @@ void MetricsAccumulator::Add(const SimulationSample& s) {
       }
     }
   }
-  previous_command_ = u;
-  has_previous_command_ = true;
   m.max_abs_a_rad = std::max(m.max_abs_a_rad, std::abs(u.tilt_lon_rad));
   m.max_abs_b_rad = std::max(m.max_abs_b_rad, std::abs(u.tilt_lat_rad));
   m.T_M_min_N = std::min(m.T_M_min_N, u.thrust_main_n);

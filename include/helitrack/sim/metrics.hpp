@@ -138,8 +138,6 @@ class MetricsAccumulator {
   std::optional<FeasibilityLimits> controller_limits_;
   std::optional<GustOnsetState> gust_onset_;  ///< at the first sample at or after a kinematic gust's onset
   double gust_onset_time_s_ = 0.0;
-  RotorInputs previous_command_;              ///< the command the plant flew up to this sample (paper plant)
-  bool has_previous_command_ = false;
   RunMetrics m_;
   long count_ = 0;
   double first_time_s_ = 0.0, second_time_s_ = 0.0, last_time_s_ = 0.0;
@@ -158,6 +156,8 @@ class MetricsAccumulator {
   double est_heading_sq_ = 0.0;
   long est_heading_count_ = 0;
   bool est_was_dead_reckoning_ = false;
+  /// The previous sample's command: what the plant flew up to this sample (the paper plant's hold), and the base of
+  /// the command steps after a GNSS recovery.
   bool has_previous_inputs_ = false;
   RotorInputs previous_inputs_;
   EstimationMetrics est_;  ///< the maxima and event times above, filled as the samples arrive
